@@ -1,0 +1,73 @@
+#pragma once
+// Linear FEM (MATH.md §1): consistent mass M, isotropic linear-elastic stiffness K, Rayleigh
+// damping C = alpha M + beta K, clamped nodes eliminated, contact-group load matrices A_e and
+// chamber pressure load matrices B_p. Sparse storage, column-major, symmetric matrices stored full.
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <string>
+#include <vector>
+
+#include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/robot.hpp"
+
+namespace proprio::codegen {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;  // column-major, int indices
+
+/// One contact case's input: a 3D force on a node group, A_e is n x 3, resultant = f (eq. 2.2).
+struct ContactGroup {
+  std::string name;
+  std::vector<int> nodes;  ///< mesh node indices of the group
+  SparseMatrix A_e;        ///< n x 3 (free dofs)
+};
+
+struct Chamber {
+  std::string name;
+  std::vector<int> faces;  ///< columns of mesh.boundary on which the pressure acts
+};
+
+struct FemModel {
+  Mesh mesh;
+  Material material;
+  double dt = 1e-3;
+  /// dof numbering: global dof 3*node + c (c = 0,1,2 for x,y,z); free_of_global[g] = free index
+  /// or -1 if clamped; global_of_free[i] = global dof of free index i.
+  std::vector<int> free_of_global;
+  std::vector<int> global_of_free;
+  std::vector<int> clamped_nodes;
+  SparseMatrix M, K;  ///< n x n, SPD
+  std::vector<ContactGroup> contacts;
+  std::vector<Chamber> chambers;
+  /// n x p: column c is the consistent load of unit pressure on chamber c (integral of N_i n dA,
+  /// n pointing into the material, i.e. pressure pushes the cavity wall outward).
+  SparseMatrix B_p;
+
+  int n() const { return static_cast<int>(global_of_free.size()); }
+  int q() const { return 3; }
+  int p() const { return static_cast<int>(chambers.size()); }
+  SparseMatrix C() const { return material.rayleigh_mass * M + material.rayleigh_stiffness * K; }
+  /// Index of a contact case by name; throws ModelError listing the available names.
+  int contact_index(const std::string& name) const;
+  /// Index of a chamber by name; throws ModelError listing the available names.
+  int chamber_index(const std::string& name) const;
+  /// B_u = [A_e(case), B_p] (n x (3 + p)), the inputs of one contact case (MATH.md §3).
+  SparseMatrix input_matrix(int contact_case) const;
+};
+
+/// Full (unclamped) matrices, for tests: rigid-body modes, mass, patch tests. 3N x 3N.
+struct UnclampedMatrices {
+  SparseMatrix M, K;
+};
+UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material);
+
+/// Assemble the clamped model of a robot on a mesh. Throws ModelError (no clamped node, a region
+/// that selects nothing, ...).
+FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
+
+/// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
+/// (shape functions of the element containing the point; nearest element if the point is
+/// slightly outside, within `tolerance`). Throws ModelError if the point is outside the mesh.
+SparseMatrix point_interpolation(const FemModel& model, const Eigen::Vector3d& point,
+                                 double tolerance = -1.0);
+
+}  // namespace proprio::codegen

@@ -1,0 +1,124 @@
+#pragma once
+// The robot file (YAML, SI units): what one robot is. Every key is documented in
+// docs/robot-file.md. Parsing validates everything it can without meshing; errors name the key.
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace proprio::codegen {
+
+enum class ElementType { tet4, tet10 };
+
+/// A set of mesh nodes, chosen geometrically or by a physical group of the mesh.
+struct Region {
+  enum class Kind {
+    plane,  ///< nodes within `tolerance` of the plane (point, normal)
+    box,    ///< nodes inside the axis-aligned box [min, max] (inclusive, with tolerance)
+    band,   ///< boundary nodes whose coordinate along `axis` lies in [from, to] (a surface band)
+    group,  ///< nodes of the named physical surface group of the mesh (e.g. a chamber cavity)
+  };
+  Kind kind = Kind::plane;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // plane
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // plane (normalised on parse)
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();     // box
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();     // box
+  int axis = 2;                                      // band: 0 = x, 1 = y, 2 = z
+  double from = 0.0, to = 0.0;                       // band
+  std::string group;                                 // group
+  /// Geometric tolerance in metres; <= 0 means "automatic": 1e-6 of the mesh's bounding-box
+  /// diagonal (resolved at selection time).
+  double tolerance = 0.0;
+};
+
+/// PneuNet bending actuator (one segment). Documented in docs/robot-file.md with a sketch.
+/// Axis along +z from the clamped base (z = 0) to the tip (z = length); the strain-limiting
+/// base layer is on the -y side; chambers are cavities in the body above it.
+struct PneuNetParams {
+  double length = 0.08;          ///< overall length along z
+  double width = 0.016;          ///< along x
+  double height = 0.014;         ///< along y, including the base layer
+  double base_thickness = 0.004; ///< strain-limiting layer (solid) on the -y side
+  double wall = 0.002;           ///< wall thickness around the cavities
+  int chambers = 2;              ///< number of pressure chambers along z
+};
+
+struct Geometry {
+  enum class Kind { cylinder, box, pneunet, stl, msh };
+  Kind kind = Kind::cylinder;
+  double length = 0.0;                             // cylinder: along +z from z = 0
+  double radius = 0.0;                             // cylinder
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: [0, size] in each axis
+  PneuNetParams pneunet;                           // pneunet
+  std::filesystem::path path;                      // stl, msh: resolved against the robot file's folder
+  double scale = 1.0;                              // stl: multiply coordinates (e.g. 1e-3 for mm)
+};
+
+struct MeshSpec {
+  ElementType element = ElementType::tet10;
+  double size = 0.0;  ///< target edge length (m), > 0
+};
+
+struct Material {
+  double youngs_modulus = 0.0;  ///< E (Pa), > 0
+  double poisson_ratio = 0.0;   ///< nu, in (-1, 0.5)
+  double density = 0.0;         ///< rho (kg/m^3), > 0
+  double rayleigh_mass = 0.0;       ///< alpha (1/s) in C = alpha M + beta K, >= 0
+  double rayleigh_stiffness = 0.0;  ///< beta (s), >= 0
+};
+
+/// One contact case: an unknown 3D force on a group of surface nodes.
+struct ContactSpec {
+  std::string name;
+  Region region;
+};
+
+/// One pressure chamber: the cavity surface on which its pressure acts.
+struct ChamberSpec {
+  std::string name;
+  Region surface;  ///< usually Kind::group naming a physical surface group of the mesh
+};
+
+struct ImuSpec {
+  std::string name;
+  Eigen::Vector3d at = Eigen::Vector3d::Zero();  ///< site on (or near) the surface
+};
+
+struct SensorsSpec {
+  std::vector<ImuSpec> imus;
+  std::optional<int> place;  ///< ask for automatic placement of this many IMUs instead of fixed sites
+};
+
+struct SimulationSpec {
+  double dt = 1e-3;  ///< PMI time step T (s), > 0
+};
+
+struct ReductionSpec {
+  enum class Output { positions, sensors };
+  double energy = 0.999;  ///< retained Hankel-value energy, in (0, 1]
+  int max_order = 20;     ///< cap on r, >= 1
+  Output output = Output::positions;
+};
+
+struct RobotSpec {
+  std::string name;  ///< a C++ identifier (it names the generated namespace)
+  Geometry geometry;
+  MeshSpec mesh;
+  Material material;
+  std::vector<Region> fixed;  ///< union of these regions is clamped; must be non-empty
+  std::vector<ContactSpec> contacts;  ///< `segments:` shorthand already expanded, in file order
+  std::vector<ChamberSpec> actuation;
+  SensorsSpec sensors;
+  SimulationSpec simulation;
+  ReductionSpec reduction;
+  std::filesystem::path source;  ///< the robot file it was read from (empty when parsed from text)
+};
+
+/// Read and validate a robot file. Throws RobotFileError naming the file and key.
+RobotSpec load_robot(const std::filesystem::path& file);
+
+/// Parse YAML text; relative paths resolve against `base_dir`. Throws RobotFileError.
+RobotSpec parse_robot(const std::string& yaml, const std::filesystem::path& base_dir = {});
+
+}  // namespace proprio::codegen

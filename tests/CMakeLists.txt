@@ -1,0 +1,24 @@
+# Tests mirror the tree: tests/online/* for include/proprio, tests/codegen/* for codegen/,
+# tests/compile_fail for configuration checks, tests/install for the exported package.
+# Each area owns its CMakeLists.txt; this file only discovers them.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# proprio_add_gtest(NAME src... [LIBS libs...] [LABELS labels...])
+function(proprio_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main proprio_warnings ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
+endfunction()
+
+file(GLOB PROPRIO_TEST_AREAS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+foreach(area_file IN LISTS PROPRIO_TEST_AREAS)
+  get_filename_component(area ${area_file} DIRECTORY)
+  add_subdirectory(${area})
+endforeach()
