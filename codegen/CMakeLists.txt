@@ -5,6 +5,7 @@ find_package(CHOLMOD REQUIRED)
 find_package(Gmsh REQUIRED)
 find_package(Spectra REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 file(GLOB PROPRIO_CODEGEN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(proprio_codegen STATIC ${PROPRIO_CODEGEN_SOURCES})
@@ -12,7 +13,7 @@ add_library(proprio::codegen ALIAS proprio_codegen)
 target_include_directories(proprio_codegen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(proprio_codegen PUBLIC cxx_std_20)
 target_link_libraries(proprio_codegen
-  PUBLIC proprio::proprio Eigen3::Eigen CHOLMOD::CHOLMOD
+  PUBLIC proprio::proprio Eigen3::Eigen CHOLMOD::CHOLMOD nlohmann_json::nlohmann_json
   PRIVATE proprio_warnings Gmsh::Gmsh Spectra::Spectra yaml-cpp)
 set_target_properties(proprio_codegen PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
