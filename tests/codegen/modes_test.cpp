@@ -1,0 +1,89 @@
+#include "proprio/codegen/modes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "proprio/codegen/error.hpp"
+
+namespace {
+
+using proprio::codegen::lowest_modes;
+using Sparse = Eigen::SparseMatrix<double>;
+
+// Fixed-fixed chain of N masses m joined by springs k: omega_j^2 = 4 (k/m) sin^2(j pi / (2 (N+1))).
+void chain(int N, double k, double m, Sparse& K, Sparse& M) {
+  std::vector<Eigen::Triplet<double>> tk, tm;
+  for (int i = 0; i < N; ++i) {
+    tk.emplace_back(i, i, 2 * k);
+    if (i + 1 < N) {
+      tk.emplace_back(i, i + 1, -k);
+      tk.emplace_back(i + 1, i, -k);
+    }
+    tm.emplace_back(i, i, m);
+  }
+  K.resize(N, N);
+  M.resize(N, N);
+  K.setFromTriplets(tk.begin(), tk.end());
+  M.setFromTriplets(tm.begin(), tm.end());
+}
+
+TEST(Modes, SpringChainMatchesClosedForm) {
+  const int N = 400;
+  const double k = 1e3, m = 0.01;
+  Sparse K, M;
+  chain(N, k, m, K, M);
+  const auto modes = lowest_modes(K, M, 6);
+  ASSERT_EQ(modes.eigenvalues.size(), 6);
+  for (int j = 1; j <= 6; ++j) {
+    const double s = std::sin(j * std::numbers::pi / (2.0 * (N + 1)));
+    EXPECT_NEAR(modes.eigenvalues(j - 1), 4 * k / m * s * s, 1e-9 * 4 * k / m * s * s) << "mode " << j;
+  }
+  // M-orthonormal shapes, and each is an eigenvector.
+  const Eigen::MatrixXd G = modes.shapes.transpose() * (M * modes.shapes);
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(6, 6)).norm(), 1e-9);
+  for (int j = 0; j < 6; ++j) {
+    const Eigen::VectorXd res = K * modes.shapes.col(j) - modes.eigenvalues(j) * (M * modes.shapes.col(j));
+    EXPECT_LT(res.norm(), 1e-6 * (K * modes.shapes.col(j)).norm());
+  }
+  const Eigen::VectorXd f = modes.frequencies_hz();
+  EXPECT_NEAR(f(0), std::sqrt(modes.eigenvalues(0)) / (2 * std::numbers::pi), 1e-12);
+}
+
+TEST(Modes, SignConventionIsDeterministic) {
+  Sparse K, M;
+  chain(50, 1.0, 1.0, K, M);
+  const auto a = lowest_modes(K, M, 3);
+  const auto b = lowest_modes(K, M, 3);
+  EXPECT_EQ((a.shapes - b.shapes).cwiseAbs().maxCoeff(), 0.0);
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Index imax;
+    a.shapes.col(j).cwiseAbs().maxCoeff(&imax);
+    EXPECT_GT(a.shapes(imax, j), 0.0);
+  }
+}
+
+TEST(Modes, UnclampedStiffnessIsAClearError) {
+  // A free-free chain: K is singular, so the factor of K - 0 M fails.
+  Sparse K, M;
+  chain(20, 1.0, 1.0, K, M);
+  K.coeffRef(0, 0) = 1.0;
+  K.coeffRef(19, 19) = 1.0;
+  try {
+    lowest_modes(K, M, 3);
+    FAIL() << "expected an error";
+  } catch (const proprio::codegen::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Modes, BadCountIsAClearError) {
+  Sparse K, M;
+  chain(10, 1.0, 1.0, K, M);
+  EXPECT_THROW(lowest_modes(K, M, 0), proprio::codegen::Error);
+  EXPECT_THROW(lowest_modes(K, M, 10), proprio::codegen::Error);
+}
+
+}  // namespace
