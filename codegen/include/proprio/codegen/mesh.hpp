@@ -48,6 +48,24 @@ void validate_mesh(const Mesh& mesh);
 
 MeshQuality mesh_quality(const Mesh& mesh);
 
+/// Signed volume of element e from its four vertices (straight-sided), m^3.
+double element_volume(const Mesh& mesh, int e);
+
+/// Recompute mesh.boundary from the elements: every face that belongs to exactly one element,
+/// oriented outward (right-hand rule), with tri6 mid-nodes for tet10. Elements must already be
+/// positively oriented. Columns are sorted (by element, then local face), so the result is
+/// deterministic. Clears surface_groups (they index the old boundary).
+void compute_boundary(Mesh& mesh);
+
+/// Local vertex indices of the four faces of a positively oriented tet, each ordered so that the
+/// right-hand normal points out of the element (face f is opposite vertex 3, 2, 0, 1 in turn).
+inline constexpr int kTetFaces[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+/// Local index (4..9) of the tet10 mid-node on the edge between local vertices a and b.
+inline constexpr int tet10_edge_node(int a, int b) {
+  const int lo = a < b ? a : b, hi = a < b ? b : a;
+  return lo == 0 ? (hi == 1 ? 4 : hi == 2 ? 6 : 7) : lo == 1 ? (hi == 2 ? 5 : 8) : 9;
+}
+
 /// Node indices selected by a region (sorted, unique). Throws ModelError if it selects none
 /// (naming `what`, e.g. "contact 'tip'").
 std::vector<int> select_nodes(const Mesh& mesh, const Region& region, const std::string& what);

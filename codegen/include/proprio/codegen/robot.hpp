@@ -35,6 +35,10 @@ struct Region {
 /// PneuNet bending actuator (one segment). Documented in docs/robot-file.md with a sketch.
 /// Axis along +z from the clamped base (z = 0) to the tip (z = length); the strain-limiting
 /// base layer is on the -y side; chambers are cavities in the body above it.
+/// Built as: a box [0, width] x [0, height] x [0, length]; above the base layer (y > base_thickness)
+/// it is split into `chambers` blocks along z by slots `gap` wide (the PneuNet's corrugation);
+/// block c holds one closed cavity [wall, width - wall] x [base_thickness, height - wall] x
+/// [z0_c + wall, z1_c - wall], whose wall faces form the physical surface group "chamber_c".
 struct PneuNetParams {
   double length = 0.08;          ///< overall length along z
   double width = 0.016;          ///< along x
@@ -42,7 +46,12 @@ struct PneuNetParams {
   double base_thickness = 0.004; ///< strain-limiting layer (solid) on the -y side
   double wall = 0.002;           ///< wall thickness around the cavities
   int chambers = 2;              ///< number of pressure chambers along z
+  double gap = 0.002;            ///< slot between neighbouring chamber blocks, along z
 };
+
+/// Why these PneuNet parameters cannot be built ("" if they can): walls thicker than the body,
+/// blocks too short for their cavities, ...
+std::string pneunet_problem(const PneuNetParams& p);
 
 struct Geometry {
   enum class Kind { cylinder, box, pneunet, stl, msh };

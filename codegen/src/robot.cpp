@@ -1,0 +1,465 @@
+// Robot file parsing (YAML, SI units). Every key is documented in docs/robot-file.md; this file
+// is the schema. Each error names the file, the key path and, where yaml-cpp knows it, the line.
+#include "proprio/codegen/robot.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "proprio/codegen/error.hpp"
+
+namespace proprio::codegen {
+namespace {
+
+/// A YAML node together with where it sits in the file, so every error can say where.
+class Ctx {
+ public:
+  Ctx(YAML::Node node, std::string path, const std::string* file)
+      : node_(std::move(node)), path_(std::move(path)), file_(file) {}
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& path() const { return path_; }
+
+  /// "'material.rayleigh'" or "top level".
+  std::string where() const { return path_.empty() ? "top level" : "'" + path_ + "'"; }
+
+  [[noreturn]] void fail(const std::string& what) const {
+    std::ostringstream os;
+    os << *file_ << ": " << what;
+    if (node_.IsDefined() && node_.Mark().line >= 0) os << " (line " << node_.Mark().line + 1 << ")";
+    throw RobotFileError(os.str());
+  }
+
+  Ctx child(const std::string& key) const {
+    return Ctx(node_[key], path_.empty() ? key : path_ + "." + key, file_);
+  }
+  Ctx item(std::size_t i) const { return Ctx(node_[i], path_ + "[" + std::to_string(i) + "]", file_); }
+
+  bool has(const std::string& key) const { return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull(); }
+
+  void expect_map() const {
+    if (!node_.IsMap()) fail(where() + " must be a mapping (key: value)");
+  }
+  void expect_sequence() const {
+    if (!node_.IsSequence()) fail(where() + " must be a list");
+  }
+
+  /// Reject any key not in `allowed`: a typo must not be silently ignored.
+  void only_keys(std::initializer_list<const char*> allowed) const {
+    expect_map();
+    for (const auto& kv : node_) {
+      const auto key = kv.first.as<std::string>();
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
+        std::string list;
+        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+        Ctx(kv.first, path_, file_)
+            .fail("unknown key '" + key + "' " + (path_.empty() ? "at top level" : "in '" + path_ + "'") +
+                  " (allowed: " + list + ")");
+      }
+    }
+  }
+
+  Ctx required(const std::string& key) const {
+    expect_map();
+    if (!has(key))
+      fail("missing required key '" + key + "' " + (path_.empty() ? "at top level" : "in '" + path_ + "'"));
+    return child(key);
+  }
+
+  double as_double() const {
+    if (!node_.IsScalar()) fail(where() + " must be a number");
+    try {
+      const double v = node_.as<double>();
+      if (!std::isfinite(v)) fail(where() + " must be a finite number");
+      return v;
+    } catch (const YAML::BadConversion&) {
+      fail(where() + " must be a number, got '" + node_.Scalar() + "'");
+    }
+  }
+  int as_int() const {
+    if (!node_.IsScalar()) fail(where() + " must be an integer");
+    try {
+      return node_.as<int>();
+    } catch (const YAML::BadConversion&) {
+      fail(where() + " must be an integer, got '" + node_.Scalar() + "'");
+    }
+  }
+  std::string as_string() const {
+    if (!node_.IsScalar()) fail(where() + " must be a string");
+    return node_.Scalar();
+  }
+  Eigen::Vector3d as_vec3() const {
+    if (!node_.IsSequence() || node_.size() != 3) fail(where() + " must be a list of 3 numbers [x, y, z]");
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = item(static_cast<std::size_t>(i)).as_double();
+    return v;
+  }
+
+  double positive() const {
+    const double v = as_double();
+    if (!(v > 0.0)) fail(where() + " must be > 0, got " + node_.Scalar());
+    return v;
+  }
+  double non_negative() const {
+    const double v = as_double();
+    if (!(v >= 0.0)) fail(where() + " must be >= 0, got " + node_.Scalar());
+    return v;
+  }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  const std::string* file_;
+};
+
+bool is_cpp_identifier(const std::string& s) {
+  static const std::set<std::string> keywords = {
+      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break", "case",
+      "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept", "const",
+      "consteval", "constexpr", "constinit", "const_cast", "continue", "co_await", "co_return",
+      "co_yield", "decltype", "default", "delete", "do", "double", "dynamic_cast", "else", "enum",
+      "explicit", "export", "extern", "false", "float", "for", "friend", "goto", "if", "inline", "int",
+      "long", "mutable", "namespace", "new", "noexcept", "not", "not_eq", "nullptr", "operator", "or",
+      "or_eq", "private", "protected", "public", "register", "reinterpret_cast", "requires", "return",
+      "short", "signed", "sizeof", "static", "static_assert", "static_cast", "struct", "switch",
+      "template", "this", "thread_local", "throw", "true", "try", "typedef", "typeid", "typename",
+      "union", "unsigned", "using", "virtual", "void", "volatile", "wchar_t", "while", "xor", "xor_eq"};
+  if (s.empty()) return false;
+  const auto alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (!alpha(s[0])) return false;
+  for (char c : s)
+    if (!alpha(c) && !(c >= '0' && c <= '9')) return false;
+  // Names with a double underscore or _Upper are reserved for the implementation.
+  if (s.find("__") != std::string::npos || (s[0] == '_' && s.size() > 1 && s[1] >= 'A' && s[1] <= 'Z'))
+    return false;
+  return keywords.count(s) == 0;
+}
+
+int parse_axis(const Ctx& c) {
+  const std::string a = c.as_string();
+  if (a == "x" || a == "0") return 0;
+  if (a == "y" || a == "1") return 1;
+  if (a == "z" || a == "2") return 2;
+  c.fail(c.where() + " must be x, y or z, got '" + a + "'");
+}
+
+void parse_tolerance(const Ctx& c, Region& r) {
+  if (c.has("tolerance")) r.tolerance = c.child("tolerance").non_negative();
+}
+
+/// A region: exactly one of plane / box / band / group, plus an optional tolerance. A plain
+/// string is shorthand for {group: NAME} (useful for chamber surfaces).
+Region parse_region(const Ctx& c) {
+  Region r;
+  if (c.node().IsScalar()) {
+    r.kind = Region::Kind::group;
+    r.group = c.as_string();
+    return r;
+  }
+  c.only_keys({"plane", "box", "band", "group", "tolerance"});
+  int kinds = 0;
+  for (const char* k : {"plane", "box", "band", "group"}) kinds += c.has(k) ? 1 : 0;
+  if (kinds != 1)
+    c.fail(c.where() + " must have exactly one of 'plane', 'box', 'band' or 'group'");
+  if (c.has("plane")) {
+    const Ctx p = c.child("plane");
+    p.only_keys({"point", "normal"});
+    r.kind = Region::Kind::plane;
+    r.point = p.required("point").as_vec3();
+    r.normal = p.required("normal").as_vec3();
+    if (!(r.normal.norm() > 0.0)) p.child("normal").fail(p.child("normal").where() + " must be non-zero");
+    r.normal.normalize();
+  } else if (c.has("box")) {
+    const Ctx b = c.child("box");
+    b.only_keys({"min", "max"});
+    r.kind = Region::Kind::box;
+    r.min = b.required("min").as_vec3();
+    r.max = b.required("max").as_vec3();
+    if ((r.max.array() < r.min.array()).any()) b.fail(b.where() + ": 'max' must be >= 'min' in every axis");
+  } else if (c.has("band")) {
+    const Ctx b = c.child("band");
+    b.only_keys({"axis", "from", "to"});
+    r.kind = Region::Kind::band;
+    r.axis = parse_axis(b.required("axis"));
+    r.from = b.required("from").as_double();
+    r.to = b.required("to").as_double();
+    if (!(r.to > r.from)) b.fail(b.where() + ": 'to' must be > 'from'");
+  } else {
+    r.kind = Region::Kind::group;
+    r.group = c.child("group").as_string();
+    if (r.group.empty()) c.child("group").fail(c.child("group").where() + " must be a non-empty name");
+  }
+  parse_tolerance(c, r);
+  return r;
+}
+
+void parse_geometry(const Ctx& g, const std::filesystem::path& base_dir, Geometry& geo) {
+  g.expect_map();
+  const std::string kind = g.required("kind").as_string();
+  if (kind == "cylinder") {
+    g.only_keys({"kind", "length", "radius"});
+    geo.kind = Geometry::Kind::cylinder;
+    geo.length = g.required("length").positive();
+    geo.radius = g.required("radius").positive();
+  } else if (kind == "box") {
+    g.only_keys({"kind", "size"});
+    geo.kind = Geometry::Kind::box;
+    const Ctx s = g.required("size");
+    geo.size = s.as_vec3();
+    if ((geo.size.array() <= 0.0).any()) s.fail(s.where() + " must be > 0 in every axis");
+  } else if (kind == "pneunet") {
+    g.only_keys({"kind", "length", "width", "height", "base_thickness", "wall", "gap", "chambers"});
+    geo.kind = Geometry::Kind::pneunet;
+    PneuNetParams& p = geo.pneunet;
+    if (g.has("length")) p.length = g.child("length").positive();
+    if (g.has("width")) p.width = g.child("width").positive();
+    if (g.has("height")) p.height = g.child("height").positive();
+    if (g.has("base_thickness")) p.base_thickness = g.child("base_thickness").positive();
+    if (g.has("wall")) p.wall = g.child("wall").positive();
+    if (g.has("gap")) p.gap = g.child("gap").positive();
+    if (g.has("chambers")) {
+      p.chambers = g.child("chambers").as_int();
+      if (p.chambers < 1) g.child("chambers").fail("'geometry.chambers' must be >= 1");
+    }
+    const std::string problem = pneunet_problem(p);
+    if (!problem.empty()) g.fail("inconsistent PneuNet geometry in 'geometry': " + problem);
+  } else if (kind == "stl" || kind == "msh") {
+    if (kind == "stl") {
+      g.only_keys({"kind", "path", "scale"});
+      geo.kind = Geometry::Kind::stl;
+      if (g.has("scale")) geo.scale = g.child("scale").positive();
+    } else {
+      g.only_keys({"kind", "path"});
+      geo.kind = Geometry::Kind::msh;
+    }
+    std::filesystem::path path = g.required("path").as_string();
+    geo.path = path.is_relative() && !base_dir.empty() ? base_dir / path : path;
+  } else {
+    g.child("kind").fail("'geometry.kind' must be one of cylinder, box, pneunet, stl, msh; got '" + kind + "'");
+  }
+}
+
+/// `segments: {axis, from, to, count, prefix}` -> `count` contacts prefix0..prefix{count-1},
+/// contact i a surface band [from + i w, from + (i+1) w] with w = (to - from) / count.
+void expand_segments(const Ctx& s, std::vector<ContactSpec>& out) {
+  s.only_keys({"axis", "from", "to", "count", "prefix", "tolerance"});
+  const int axis = parse_axis(s.required("axis"));
+  const double from = s.required("from").as_double();
+  const double to = s.required("to").as_double();
+  if (!(to > from)) s.fail(s.where() + ": 'to' must be > 'from'");
+  const int count = s.required("count").as_int();
+  if (count < 1) s.child("count").fail(s.child("count").where() + " must be >= 1");
+  const std::string prefix = s.has("prefix") ? s.child("prefix").as_string() : std::string("seg");
+  if (!is_cpp_identifier(prefix + "0"))
+    s.child("prefix").fail(s.child("prefix").where() + " must start a C++ identifier, got '" + prefix + "'");
+  const double w = (to - from) / count;
+  for (int i = 0; i < count; ++i) {
+    ContactSpec c;
+    c.name = prefix + std::to_string(i);
+    c.region.kind = Region::Kind::band;
+    c.region.axis = axis;
+    c.region.from = from + i * w;
+    c.region.to = i + 1 == count ? to : from + (i + 1) * w;
+    parse_tolerance(s, c.region);
+    out.push_back(std::move(c));
+  }
+}
+
+RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_dir, const std::string& label) {
+  const Ctx root(root_node, "", &label);
+  if (!root_node.IsMap()) root.fail("a robot file must be a YAML mapping at top level");
+  root.only_keys({"name", "geometry", "mesh", "material", "fixed", "contacts", "actuation", "sensors",
+                  "simulation", "reduction"});
+  RobotSpec r;
+
+  const Ctx name = root.required("name");
+  r.name = name.as_string();
+  if (!is_cpp_identifier(r.name))
+    name.fail("'name' must be a C++ identifier (letters, digits, _; not a keyword), got '" + r.name + "'");
+
+  parse_geometry(root.required("geometry"), base_dir, r.geometry);
+
+  {
+    const Ctx m = root.required("mesh");
+    m.only_keys({"element", "size"});
+    if (m.has("element")) {
+      const std::string e = m.child("element").as_string();
+      if (e == "tet4") r.mesh.element = ElementType::tet4;
+      else if (e == "tet10") r.mesh.element = ElementType::tet10;
+      else m.child("element").fail("'mesh.element' must be tet4 or tet10, got '" + e + "'");
+    }
+    // A .msh file carries its own mesh: the size is not used there.
+    if (r.geometry.kind == Geometry::Kind::msh) {
+      if (m.has("size")) r.mesh.size = m.child("size").positive();
+    } else {
+      r.mesh.size = m.required("size").positive();
+    }
+  }
+
+  {
+    const Ctx m = root.required("material");
+    m.only_keys({"youngs_modulus", "poisson_ratio", "density", "rayleigh"});
+    r.material.youngs_modulus = m.required("youngs_modulus").positive();
+    const Ctx nu = m.required("poisson_ratio");
+    r.material.poisson_ratio = nu.as_double();
+    if (r.material.poisson_ratio >= 0.5)
+      nu.fail("'material.poisson_ratio' = " + nu.node().Scalar() +
+              " is not supported: nu must be < 0.5 (incompressible or nearly incompressible materials "
+              "need a mixed formulation, which this linear displacement FEM does not have)");
+    if (r.material.poisson_ratio <= -1.0)
+      nu.fail("'material.poisson_ratio' must be > -1, got " + nu.node().Scalar());
+    r.material.density = m.required("density").positive();
+    if (m.has("rayleigh")) {
+      const Ctx d = m.child("rayleigh");
+      d.only_keys({"mass", "stiffness"});
+      if (d.has("mass")) r.material.rayleigh_mass = d.child("mass").non_negative();
+      if (d.has("stiffness")) r.material.rayleigh_stiffness = d.child("stiffness").non_negative();
+    }
+  }
+
+  {
+    const Ctx f = root.required("fixed");
+    f.expect_sequence();
+    if (f.node().size() == 0) f.fail("'fixed' must list at least one region (a model needs clamped nodes)");
+    for (std::size_t i = 0; i < f.node().size(); ++i) r.fixed.push_back(parse_region(f.item(i)));
+  }
+
+  std::set<std::string> names;
+  const auto unique_name = [&](const Ctx& at, const std::string& n, const char* what) {
+    if (!is_cpp_identifier(n)) at.fail(std::string(what) + " name '" + n + "' at " + at.where() + " must be a C++ identifier");
+    if (!names.insert(n).second) at.fail(std::string("duplicate ") + what + " name '" + n + "' at " + at.where());
+  };
+
+  if (root.has("contacts")) {
+    const Ctx cs = root.child("contacts");
+    cs.expect_sequence();
+    for (std::size_t i = 0; i < cs.node().size(); ++i) {
+      const Ctx c = cs.item(i);
+      c.expect_map();
+      const std::size_t before = r.contacts.size();
+      if (c.has("segments")) {
+        c.only_keys({"segments"});
+        expand_segments(c.child("segments"), r.contacts);
+      } else {
+        c.only_keys({"name", "region"});
+        ContactSpec s;
+        s.name = c.required("name").as_string();
+        s.region = parse_region(c.required("region"));
+        r.contacts.push_back(std::move(s));
+      }
+      for (std::size_t k = before; k < r.contacts.size(); ++k) unique_name(c, r.contacts[k].name, "contact");
+    }
+  }
+
+  names.clear();
+  if (root.has("actuation")) {
+    const Ctx as = root.child("actuation");
+    as.expect_sequence();
+    for (std::size_t i = 0; i < as.node().size(); ++i) {
+      const Ctx a = as.item(i);
+      a.only_keys({"name", "surface"});
+      ChamberSpec ch;
+      ch.name = a.required("name").as_string();
+      unique_name(a, ch.name, "chamber");
+      ch.surface = parse_region(a.required("surface"));
+      r.actuation.push_back(std::move(ch));
+    }
+  }
+
+  names.clear();
+  if (root.has("sensors")) {
+    const Ctx s = root.child("sensors");
+    s.only_keys({"imus", "place"});
+    if (s.has("imus")) {
+      const Ctx imus = s.child("imus");
+      imus.expect_sequence();
+      for (std::size_t i = 0; i < imus.node().size(); ++i) {
+        const Ctx m = imus.item(i);
+        m.only_keys({"name", "at"});
+        ImuSpec imu;
+        imu.name = m.required("name").as_string();
+        unique_name(m, imu.name, "IMU");
+        imu.at = m.required("at").as_vec3();
+        r.sensors.imus.push_back(std::move(imu));
+      }
+    }
+    if (s.has("place")) {
+      const int place = s.child("place").as_int();
+      if (place < 1) s.child("place").fail("'sensors.place' must be >= 1");
+      r.sensors.place = place;
+    }
+  }
+
+  if (root.has("simulation")) {
+    const Ctx s = root.child("simulation");
+    s.only_keys({"dt"});
+    if (s.has("dt")) r.simulation.dt = s.child("dt").positive();
+  }
+
+  if (root.has("reduction")) {
+    const Ctx s = root.child("reduction");
+    s.only_keys({"energy", "max_order", "output"});
+    if (s.has("energy")) {
+      const Ctx e = s.child("energy");
+      r.reduction.energy = e.as_double();
+      if (!(r.reduction.energy > 0.0 && r.reduction.energy <= 1.0))
+        e.fail("'reduction.energy' must be in (0, 1], got " + e.node().Scalar());
+    }
+    if (s.has("max_order")) {
+      r.reduction.max_order = s.child("max_order").as_int();
+      if (r.reduction.max_order < 1) s.child("max_order").fail("'reduction.max_order' must be >= 1");
+    }
+    if (s.has("output")) {
+      const std::string o = s.child("output").as_string();
+      if (o == "positions") r.reduction.output = ReductionSpec::Output::positions;
+      else if (o == "sensors") r.reduction.output = ReductionSpec::Output::sensors;
+      else s.child("output").fail("'reduction.output' must be positions or sensors, got '" + o + "'");
+    }
+  }
+  return r;
+}
+
+RobotSpec parse_text(const std::string& yaml, const std::filesystem::path& base_dir, const std::string& label) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw RobotFileError(label + ": not valid YAML: " + e.what());
+  }
+  return parse(root, base_dir, label);
+}
+
+}  // namespace
+
+std::string pneunet_problem(const PneuNetParams& p) {
+  std::ostringstream os;
+  const double chamber_len = (p.length - (p.chambers - 1) * p.gap) / p.chambers;
+  if (p.chambers < 1) os << "chambers must be >= 1";
+  else if (2.0 * p.wall >= p.width) os << "2 * wall (" << 2 * p.wall << ") must be < width (" << p.width << ")";
+  else if (p.base_thickness + p.wall >= p.height)
+    os << "base_thickness + wall (" << p.base_thickness + p.wall << ") must be < height (" << p.height << ")";
+  else if (!(chamber_len > 2.0 * p.wall))
+    os << "each chamber block ((length - (chambers - 1) * gap) / chambers = " << chamber_len
+       << ") must be longer than 2 * wall (" << 2 * p.wall << ")";
+  return os.str();
+}
+
+RobotSpec parse_robot(const std::string& yaml, const std::filesystem::path& base_dir) {
+  return parse_text(yaml, base_dir, "robot file");
+}
+
+RobotSpec load_robot(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw RobotFileError(file.string() + ": cannot open robot file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  RobotSpec r = parse_text(ss.str(), file.parent_path(), file.string());
+  r.source = file;
+  return r;
+}
+
+}  // namespace proprio::codegen

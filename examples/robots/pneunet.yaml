@@ -1,0 +1,32 @@
+# One PneuNet segment (thesis chapter 4.2): a bending actuator with two pressure chambers above a
+# strain-limiting base layer (-y side), clamped at its base z = 0; the free end z = length is the
+# end effector (contact group `tip`). Geometry parameters and sketch: docs/robot-file.md.
+name: pneunet
+geometry:
+  kind: pneunet
+  length: 0.08           # m, along z
+  width: 0.016           # m, along x
+  height: 0.014          # m, along y, base layer included
+  base_thickness: 0.004  # m, strain-limiting layer
+  wall: 0.002            # m, cavity walls
+  gap: 0.002             # m, slot between the two chamber blocks
+  chambers: 2
+mesh: {element: tet10, size: 0.004}
+material:
+  youngs_modulus: 1.0e5        # Pa, EcoFlex-like silicone
+  poisson_ratio: 0.45
+  density: 1070                # kg/m^3
+  rayleigh: {mass: 0.5, stiffness: 0.002}
+fixed:
+  - {plane: {point: [0, 0, 0], normal: [0, 0, 1]}}
+contacts:
+  - {name: tip, region: {plane: {point: [0, 0, 0.08], normal: [0, 0, 1]}}}
+actuation:
+  - {name: chamber0, surface: {group: chamber_0}}
+  - {name: chamber1, surface: {group: chamber_1}}
+sensors:
+  imus:
+    - {name: imu0, at: [0.008, 0.0, 0.04]}
+    - {name: imu1, at: [0.008, 0.0, 0.08]}
+simulation: {dt: 0.001}
+reduction: {energy: 0.999, max_order: 20, output: positions}

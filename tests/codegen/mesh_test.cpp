@@ -1,0 +1,353 @@
+// Meshing (gmsh), conversion to our ordering, validation and selection. Coarse sizes keep it fast.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/robot.hpp"
+
+using namespace proprio::codegen;
+
+namespace {
+
+RobotSpec cylinder(double length, double radius, double size, ElementType element) {
+  RobotSpec r;
+  r.name = "cyl";
+  r.geometry.kind = Geometry::Kind::cylinder;
+  r.geometry.length = length;
+  r.geometry.radius = radius;
+  r.mesh.element = element;
+  r.mesh.size = size;
+  return r;
+}
+
+RobotSpec box(const Eigen::Vector3d& size, double h, ElementType element) {
+  RobotSpec r;
+  r.name = "box";
+  r.geometry.kind = Geometry::Kind::box;
+  r.geometry.size = size;
+  r.mesh.element = element;
+  r.mesh.size = h;
+  return r;
+}
+
+RobotSpec from_file(Geometry::Kind kind, const std::string& file, ElementType element, double size) {
+  RobotSpec r;
+  r.name = "imported";
+  r.geometry.kind = kind;
+  r.geometry.path = std::string(PROPRIO_TEST_DATA_DIR) + "/" + file;
+  r.mesh.element = element;
+  r.mesh.size = size;
+  return r;
+}
+
+/// Surface integral of the outward normal over the given boundary faces (straight-sided: each
+/// triangle's vertex normal * area). Zero for a closed surface.
+Eigen::Vector3d normal_area_sum(const Mesh& m, const std::vector<int>& faces) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (int f : faces) {
+    const Eigen::Vector3d a = m.nodes.col(m.boundary(0, f)), b = m.nodes.col(m.boundary(1, f)),
+                          c = m.nodes.col(m.boundary(2, f));
+    s += 0.5 * (b - a).cross(c - a);
+  }
+  return s;
+}
+
+std::vector<int> all_faces(const Mesh& m) {
+  std::vector<int> f(static_cast<std::size_t>(m.boundary.cols()));
+  for (int i = 0; i < m.boundary.cols(); ++i) f[i] = i;
+  return f;
+}
+
+/// Volume from the boundary by the divergence theorem: (1/3) sum x . n dA. It checks that the
+/// boundary is outward (a flipped face changes the sum).
+double boundary_volume(const Mesh& m) {
+  double v = 0.0;
+  for (int f = 0; f < m.boundary.cols(); ++f) {
+    const Eigen::Vector3d a = m.nodes.col(m.boundary(0, f)), b = m.nodes.col(m.boundary(1, f)),
+                          c = m.nodes.col(m.boundary(2, f));
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return v;
+}
+
+/// Each boundary edge shared by exactly two boundary faces, traversed in opposite directions
+/// (consistent orientation of a closed surface).
+void expect_closed_oriented(const Mesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (int f = 0; f < m.boundary.cols(); ++f)
+    for (int k = 0; k < 3; ++k) ++directed[{m.boundary(k, f), m.boundary((k + 1) % 3, f)}];
+  int bad = 0;
+  for (const auto& [e, count] : directed) {
+    const auto back = directed.find({e.second, e.first});
+    if (count != 1 || back == directed.end() || back->second != 1) ++bad;
+  }
+  EXPECT_EQ(bad, 0) << "boundary edges not shared by exactly two oppositely oriented faces";
+}
+
+/// Area fraction of a circle of radius r covered by an inscribed polygon with edges <= h.
+double inscribed_fraction(double r, double h) {
+  const double n = std::floor(2.0 * M_PI * r / h);
+  return n / (2.0 * M_PI) * std::sin(2.0 * M_PI / n);
+}
+
+double total_volume(const Mesh& m) {
+  double v = 0.0;
+  for (int e = 0; e < m.element_count(); ++e) v += element_volume(m, e);
+  return v;
+}
+
+/// A hand-made mesh: two tets sharing the face (0, 1, 2).
+Mesh two_tets() {
+  Mesh m;
+  m.element = ElementType::tet4;
+  m.nodes.resize(3, 5);
+  m.nodes << 0, 1, 0, 0, 0.3,  //
+      0, 0, 1, 0, 0.3,         //
+      0, 0, 0, 1, -1;
+  m.elements.resize(4, 2);
+  m.elements << 0, 0,  //
+      1, 2,            //
+      2, 1,            //
+      3, 4;
+  return m;
+}
+
+std::string mesh_error(const Mesh& m) {
+  try {
+    validate_mesh(m);
+  } catch (const MeshError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(MeshTest, CylinderVolumeOrientationBoundary) {
+  const double L = 0.05, r = 0.005;
+  const Mesh m = make_mesh(cylinder(L, r, 0.003, ElementType::tet4));
+  ASSERT_GT(m.element_count(), 50);
+  EXPECT_EQ(m.elements.rows(), 4);
+  EXPECT_EQ(m.boundary.rows(), 3);
+  for (int e = 0; e < m.element_count(); ++e) ASSERT_GT(element_volume(m, e), 0.0) << "element " << e;
+  // The cross-section of the mesh is a polygon inscribed in the circle, with edges no longer than
+  // the mesh size h, so at least n = floor(2 pi r / h) sides: pi r^2 (n / 2 pi) sin(2 pi / n) <= A.
+  const double exact = M_PI * r * r * L;
+  EXPECT_LT(total_volume(m), exact);
+  EXPECT_GT(total_volume(m), exact * inscribed_fraction(r, 0.003));
+  EXPECT_NEAR(boundary_volume(m), total_volume(m), 1e-12 * exact);
+  expect_closed_oriented(m);
+  EXPECT_LT(normal_area_sum(m, all_faces(m)).norm(), 1e-12);
+  // Along +z from z = 0.
+  EXPECT_NEAR(m.nodes.row(2).minCoeff(), 0.0, 1e-12);
+  EXPECT_NEAR(m.nodes.row(2).maxCoeff(), L, 1e-12);
+  EXPECT_NEAR(m.nodes.topRows(2).colwise().norm().maxCoeff(), r, 1e-9);
+  EXPECT_NO_THROW(validate_mesh(m));
+}
+
+TEST(MeshTest, Tet10MidNodesAtEdgeMidpoints) {
+  // A box has straight edges only: every mid-node is exactly at its edge's midpoint. This pins the
+  // gmsh -> our tet10 reordering (gmsh's nodes 8 and 9 are on edges (2,3) and (1,3)).
+  const Mesh m = make_mesh(box({0.02, 0.01, 0.01}, 0.005, ElementType::tet10));
+  ASSERT_EQ(m.elements.rows(), 10);
+  ASSERT_EQ(m.boundary.rows(), 6);
+  const int edges[6][2] = {{0, 1}, {1, 2}, {0, 2}, {0, 3}, {1, 3}, {2, 3}};
+  for (int e = 0; e < m.element_count(); ++e) {
+    ASSERT_GT(element_volume(m, e), 0.0);
+    for (int k = 0; k < 6; ++k) {
+      const Eigen::Vector3d mid =
+          0.5 * (m.nodes.col(m.elements(edges[k][0], e)) + m.nodes.col(m.elements(edges[k][1], e)));
+      ASSERT_LT((m.nodes.col(m.elements(4 + k, e)) - mid).norm(), 1e-12) << "element " << e << " node " << 4 + k;
+    }
+  }
+  const int fedges[3][2] = {{0, 1}, {1, 2}, {0, 2}};
+  for (int f = 0; f < m.boundary.cols(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d mid =
+          0.5 * (m.nodes.col(m.boundary(fedges[k][0], f)) + m.nodes.col(m.boundary(fedges[k][1], f)));
+      ASSERT_LT((m.nodes.col(m.boundary(3 + k, f)) - mid).norm(), 1e-12) << "face " << f;
+    }
+  EXPECT_NEAR(total_volume(m), 0.02 * 0.01 * 0.01, 1e-15);
+  expect_closed_oriented(m);
+  EXPECT_NEAR(boundary_volume(m), 2e-6, 1e-15);
+}
+
+TEST(MeshTest, Tet10CylinderMidNodesOnSurface) {
+  // Curved boundary: gmsh puts the mid-nodes on the cylinder, so every node is within the radius
+  // and boundary mid-nodes on the lateral surface lie on it.
+  const double r = 0.005;
+  const Mesh m = make_mesh(cylinder(0.03, r, 0.003, ElementType::tet10));
+  int on_side = 0;
+  for (int f = 0; f < m.boundary.cols(); ++f) {
+    bool side = true;
+    for (int k = 0; k < 3; ++k) side = side && std::abs(m.nodes.col(m.boundary(k, f)).head<2>().norm() - r) < 1e-9;
+    if (!side) continue;
+    for (int k = 3; k < 6; ++k) EXPECT_NEAR(m.nodes.col(m.boundary(k, f)).head<2>().norm(), r, 1e-7);
+    ++on_side;
+  }
+  EXPECT_GT(on_side, 20);
+  EXPECT_NO_THROW(validate_mesh(m));
+}
+
+TEST(MeshTest, Deterministic) {
+  const RobotSpec spec = cylinder(0.04, 0.005, 0.003, ElementType::tet10);
+  const Mesh a = make_mesh(spec), b = make_mesh(spec);
+  ASSERT_EQ(a.node_count(), b.node_count());
+  ASSERT_EQ(a.element_count(), b.element_count());
+  EXPECT_TRUE((a.nodes.array() == b.nodes.array()).all());
+  EXPECT_TRUE((a.elements.array() == b.elements.array()).all());
+  EXPECT_TRUE((a.boundary.array() == b.boundary.array()).all());
+}
+
+TEST(MeshTest, NodesContiguousAndUsed) {
+  const Mesh m = make_mesh(box({0.01, 0.01, 0.01}, 0.005, ElementType::tet10));
+  std::vector<int> uses(static_cast<std::size_t>(m.node_count()), 0);
+  for (int e = 0; e < m.element_count(); ++e)
+    for (int k = 0; k < 10; ++k) ++uses[m.elements(k, e)];
+  for (int i = 0; i < m.node_count(); ++i) EXPECT_GT(uses[i], 0) << "node " << i;
+}
+
+TEST(MeshTest, ValidateRejectsInvertedElement) {
+  Mesh m = two_tets();
+  EXPECT_EQ(mesh_error(m), "");
+  std::swap(m.elements(1, 1), m.elements(2, 1));
+  const std::string e = mesh_error(m);
+  EXPECT_NE(e.find("element 1 is inverted"), std::string::npos) << e;
+}
+
+TEST(MeshTest, ValidateRejectsDegenerateElement) {
+  Mesh m = two_tets();
+  m.nodes.col(4) << 0.3, 0.3, 0.0;  // in the plane of face (0, 1, 2): zero volume
+  const std::string e = mesh_error(m);
+  EXPECT_NE(e.find("element 1 is degenerate"), std::string::npos) << e;
+}
+
+TEST(MeshTest, ValidateRejectsUnusedNodeAndDisconnected) {
+  Mesh m = two_tets();
+  m.nodes.conservativeResize(3, 6);
+  m.nodes.col(5) << 5, 5, 5;
+  std::string e = mesh_error(m);
+  EXPECT_NE(e.find("node 5 is used by no element"), std::string::npos) << e;
+
+  // A third tet far away, sharing no node: two pieces.
+  Mesh d = two_tets();
+  d.nodes.conservativeResize(3, 9);
+  d.nodes.rightCols(4) << 5, 6, 5, 5,  //
+      5, 5, 6, 5,                      //
+      5, 5, 5, 6;
+  d.elements.conservativeResize(4, 3);
+  d.elements.col(2) << 5, 6, 7, 8;
+  e = mesh_error(d);
+  EXPECT_NE(e.find("disconnected, 2 pieces"), std::string::npos) << e;
+  EXPECT_NE(e.find("element 2"), std::string::npos) << e;
+
+  Mesh o = two_tets();
+  o.elements(3, 1) = 17;
+  EXPECT_NE(mesh_error(o).find("references node 17"), std::string::npos);
+}
+
+TEST(MeshTest, ComputeBoundaryOfHandMadeMesh) {
+  Mesh m = two_tets();
+  compute_boundary(m);
+  EXPECT_EQ(m.boundary.cols(), 6);  // 8 faces, the shared one is interior
+  expect_closed_oriented(m);
+  EXPECT_NEAR(boundary_volume(m), total_volume(m), 1e-15);
+}
+
+TEST(MeshTest, Quality) {
+  const Mesh m = make_mesh(box({0.01, 0.01, 0.01}, 0.004, ElementType::tet4));
+  const MeshQuality q = mesh_quality(m);
+  EXPECT_NEAR(q.total_volume, 1e-6, 1e-15);
+  EXPECT_GT(q.min_volume, 0.0);
+  EXPECT_LE(q.min_volume, q.max_volume);
+  EXPECT_GT(q.min_edge, 0.0);
+  EXPECT_LE(q.min_edge, q.mean_edge);
+  EXPECT_LE(q.mean_edge, q.max_edge);
+  EXPECT_LE(q.max_edge, 0.01 * std::sqrt(3.0) + 1e-12);
+  EXPECT_GT(q.min_radius_ratio, 0.05);
+  EXPECT_LE(q.min_radius_ratio, q.mean_radius_ratio);
+  EXPECT_LE(q.mean_radius_ratio, 1.0);
+  // A regular tetrahedron has ratio 1.
+  Mesh t;
+  t.element = ElementType::tet4;
+  t.nodes.resize(3, 4);
+  t.nodes << 1, -1, 1, -1,  //
+      1, 1, -1, -1,         //
+      1, -1, -1, 1;
+  t.elements.resize(4, 1);
+  t.elements << 0, 1, 2, 3;
+  if (element_volume(t, 0) < 0) std::swap(t.elements(1, 0), t.elements(2, 0));
+  EXPECT_NEAR(mesh_quality(t).min_radius_ratio, 1.0, 1e-12);
+}
+
+TEST(MeshTest, SelectPlaneBoxBand) {
+  const Mesh m = make_mesh(cylinder(0.05, 0.005, 0.003, ElementType::tet10));
+  Region plane;
+  plane.kind = Region::Kind::plane;
+  plane.point = {0, 0, 0.05};
+  const auto tip = select_nodes(m, plane, "contact 'tip'");
+  ASSERT_FALSE(tip.empty());
+  for (int i : tip) EXPECT_NEAR(m.nodes(2, i), 0.05, 1e-9);
+  int on_tip = 0;
+  for (int i = 0; i < m.node_count(); ++i) on_tip += std::abs(m.nodes(2, i) - 0.05) < 1e-9;
+  EXPECT_EQ(static_cast<int>(tip.size()), on_tip);
+  // The tip faces close off the cylinder: their area is the disc's (polygon inscribed).
+  const auto tip_faces = select_faces(m, plane, "contact 'tip'");
+  const Eigen::Vector3d n = normal_area_sum(m, tip_faces);
+  EXPECT_LT(n.z(), M_PI * 25e-6);
+  EXPECT_GT(n.z(), M_PI * 25e-6 * inscribed_fraction(0.005, 0.003));
+  EXPECT_NEAR(n.head<2>().norm(), 0.0, 1e-12);
+
+  Region band;
+  band.kind = Region::Kind::band;
+  band.axis = 2;
+  band.from = 0.02;
+  band.to = 0.03;
+  const auto b = select_nodes(m, band, "contact 'seg'");
+  std::set<int> boundary_nodes;
+  for (int f = 0; f < m.boundary.cols(); ++f)
+    for (int k = 0; k < 6; ++k) boundary_nodes.insert(m.boundary(k, f));
+  for (int i : b) {
+    EXPECT_TRUE(boundary_nodes.count(i)) << "band selected interior node " << i;
+    EXPECT_GE(m.nodes(2, i), 0.02 - 1e-9);
+    EXPECT_LE(m.nodes(2, i), 0.03 + 1e-9);
+  }
+  EXPECT_GT(b.size(), 10u);
+
+  Region bx;
+  bx.kind = Region::Kind::box;
+  bx.min = {-1, -1, -1};
+  bx.max = {1, 1, 0.01};
+  const auto inside = select_nodes(m, bx, "fixed");
+  for (int i : inside) EXPECT_LE(m.nodes(2, i), 0.01 + 1e-9);
+  EXPECT_TRUE(std::is_sorted(inside.begin(), inside.end()));
+}
+
+TEST(MeshTest, EmptySelectionNamesWhat) {
+  const Mesh m = make_mesh(box({0.01, 0.01, 0.01}, 0.005, ElementType::tet4));
+  Region plane;
+  plane.kind = Region::Kind::plane;
+  plane.point = {0, 0, 0.5};
+  try {
+    select_nodes(m, plane, "contact 'tip'");
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("contact 'tip'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("selects no node"), std::string::npos) << e.what();
+  }
+  Region group;
+  group.kind = Region::Kind::group;
+  group.group = "chamber_7";
+  try {
+    select_faces(m, group, "chamber 'c7'");
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("no surface group 'chamber_7'"), std::string::npos) << e.what();
+  }
+}
