@@ -207,6 +207,11 @@ void build_msh(const Geometry& g) {
   } catch (const std::string& e) {
     throw MeshError("cannot read mesh file '" + name + "': " + gmsh_message(e));
   }
+  std::vector<int> types;
+  std::vector<std::vector<std::size_t>> etags, ntags;
+  gmsh::model::mesh::getElements(types, etags, ntags, 3);
+  if (types.empty())
+    throw MeshError("mesh file '" + name + "' holds no tetrahedra (no 3D elements to build a model on)");
 }
 
 // ---- conversion to our Mesh -----------------------------------------------------------------------
@@ -235,7 +240,7 @@ Mesh extract(ElementType element, const std::string& what) {
     }
     for (std::size_t i = 0; i < etags[t].size(); ++i) elems.emplace_back(etags[t][i], &ntags[t][npe * i]);
   }
-  if (elems.empty()) throw MeshError(what + ": gmsh produced no tetrahedra");
+  if (elems.empty()) throw MeshError(what + ": has no tetrahedra (no 3D elements to build a model on)");
   std::sort(elems.begin(), elems.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
 
   std::vector<std::size_t> node_tags;

@@ -11,7 +11,7 @@ geometry:
   wall: 0.002            # m, cavity walls
   gap: 0.002             # m, slot between the two chamber blocks
   chambers: 2
-mesh: {element: tet10, size: 0.004}
+mesh: {element: tet10, size: 0.006}
 material:
   youngs_modulus: 1.0e5        # Pa, EcoFlex-like silicone
   poisson_ratio: 0.45

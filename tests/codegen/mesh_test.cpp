@@ -329,6 +329,137 @@ TEST(MeshTest, SelectPlaneBoxBand) {
   EXPECT_TRUE(std::is_sorted(inside.begin(), inside.end()));
 }
 
+TEST(MeshTest, PneuNetChambersAreClosedCavities) {
+  RobotSpec r;
+  r.name = "pn";
+  r.geometry.kind = Geometry::Kind::pneunet;
+  const PneuNetParams p = r.geometry.pneunet;  // defaults: 2 chambers
+  r.mesh.element = ElementType::tet10;
+  r.mesh.size = 0.008;
+  const Mesh m = make_mesh(r);
+  ASSERT_EQ(m.surface_groups.size(), 2u);
+  const double block = (p.length - (p.chambers - 1) * p.gap) / p.chambers;
+  const double cavity = (p.width - 2 * p.wall) * (p.height - p.wall - p.base_thickness) * (block - 2 * p.wall);
+  for (int c = 0; c < 2; ++c) {
+    const std::string name = "chamber_" + std::to_string(c);
+    ASSERT_TRUE(m.surface_groups.count(name)) << name;
+    const auto& faces = m.surface_groups.at(name);
+    ASSERT_GT(faces.size(), 12u);
+    // Closed: the outward normals (here pointing into the cavity) integrate to zero, and by the
+    // divergence theorem the group encloses exactly the cavity's volume (negative: normals inward).
+    EXPECT_LT(normal_area_sum(m, faces).norm(), 1e-12 * p.width * p.width);
+    double v = 0.0;
+    for (int f : faces) {
+      const Eigen::Vector3d a = m.nodes.col(m.boundary(0, f)), b = m.nodes.col(m.boundary(1, f)),
+                            cc = m.nodes.col(m.boundary(2, f));
+      v += a.dot(b.cross(cc)) / 6.0;
+      // Every face of chamber c lies inside its cavity's box.
+      const double z0 = c * (block + p.gap) + p.wall;
+      for (int k = 0; k < 6; ++k) {
+        const Eigen::Vector3d x = m.nodes.col(m.boundary(k, f));
+        EXPECT_GE(x.z(), z0 - 1e-9);
+        EXPECT_LE(x.z(), z0 + block - 2 * p.wall + 1e-9);
+        EXPECT_GE(x.y(), p.base_thickness - 1e-9);
+      }
+    }
+    EXPECT_NEAR(v, -cavity, 1e-9 * cavity) << name;
+  }
+  // The solid: box minus the slot between the blocks minus the cavities; one connected piece with
+  // a closed, outward boundary (validate_mesh checked connectivity).
+  const double slot = p.width * (p.height - p.base_thickness) * p.gap;
+  const double solid = p.width * p.height * p.length - slot - 2 * cavity;
+  EXPECT_NEAR(total_volume(m), solid, 1e-9 * solid);
+  EXPECT_NEAR(boundary_volume(m), solid, 1e-9 * solid);
+  expect_closed_oriented(m);
+  // Chamber faces are not on the outside: the outer boundary (all faces minus chambers) is closed
+  // by itself too, which fails if a cavity touched the outer surface.
+  std::vector<int> outer;
+  std::set<int> chamber_faces;
+  for (const auto& [name, faces] : m.surface_groups) chamber_faces.insert(faces.begin(), faces.end());
+  for (int f = 0; f < m.boundary.cols(); ++f)
+    if (!chamber_faces.count(f)) outer.push_back(f);
+  EXPECT_LT(normal_area_sum(m, outer).norm(), 1e-12 * p.width * p.width);
+  // The clamped base and the tip are full cross-sections.
+  Region tip;
+  tip.kind = Region::Kind::plane;
+  tip.point = {0, 0, p.length};
+  EXPECT_NEAR(normal_area_sum(m, select_faces(m, tip, "tip")).z(), p.width * p.height, 1e-12);
+  Region group;
+  group.kind = Region::Kind::group;
+  group.group = "chamber_1";
+  EXPECT_EQ(select_faces(m, group, "chamber 1"), m.surface_groups.at("chamber_1"));
+}
+
+TEST(MeshTest, StlCubeImport) {
+  RobotSpec r = from_file(Geometry::Kind::stl, "cube_10mm.stl", ElementType::tet10, 0.004);
+  r.geometry.scale = 1e-3;  // the file is in mm
+  const Mesh m = make_mesh(r);
+  EXPECT_NEAR(total_volume(m), 1e-6, 1e-15);
+  EXPECT_NEAR(m.nodes.maxCoeff(), 0.01, 1e-12);
+  EXPECT_NEAR(m.nodes.minCoeff(), 0.0, 1e-12);
+  EXPECT_GT(m.element_count(), 12);  // remeshed at the requested size, not just the 12 facets
+  expect_closed_oriented(m);
+  EXPECT_NEAR(boundary_volume(m), 1e-6, 1e-15);
+}
+
+TEST(MeshTest, StlErrors) {
+  const auto error_of = [](const std::string& file) {
+    try {
+      make_mesh(from_file(Geometry::Kind::stl, file, ElementType::tet4, 2.0));
+    } catch (const MeshError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no MeshError");
+  };
+  const std::string open = error_of("cube_open.stl");
+  EXPECT_NE(open.find("is not watertight: 3 open edge(s)"), std::string::npos) << open;
+  const std::string garbage = error_of("not_an_stl.stl");
+  EXPECT_NE(garbage.find("cannot read STL file"), std::string::npos) << garbage;
+  EXPECT_NE(garbage.find("not_an_stl.stl"), std::string::npos) << garbage;
+  const std::string missing = error_of("no_such.stl");
+  EXPECT_NE(missing.find("does not exist"), std::string::npos) << missing;
+}
+
+TEST(MeshTest, MshImportWithGroups) {
+  // column_tet4.msh: a 10 x 10 x 20 mm box meshed by gmsh, physical surface "top" at z = 0.02.
+  for (ElementType el : {ElementType::tet4, ElementType::tet10}) {
+    const Mesh m = make_mesh(from_file(Geometry::Kind::msh, "column_tet4.msh", el, 0.0));
+    EXPECT_EQ(m.elements.rows(), el == ElementType::tet4 ? 4 : 10);
+    EXPECT_NEAR(total_volume(m), 2e-6, 1e-15);
+    expect_closed_oriented(m);
+    ASSERT_TRUE(m.surface_groups.count("top"));
+    const Eigen::Vector3d n = normal_area_sum(m, m.surface_groups.at("top"));
+    EXPECT_NEAR(n.z(), 1e-4, 1e-15);
+    EXPECT_NEAR(n.head<2>().norm(), 0.0, 1e-15);
+  }
+  try {
+    make_mesh(from_file(Geometry::Kind::msh, "surface_only.msh", ElementType::tet4, 0.0));
+    FAIL() << "no error";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("no tetrahedra"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(make_mesh(from_file(Geometry::Kind::msh, "not_an_stl.stl", ElementType::tet4, 0.0)), MeshError);
+}
+
+TEST(MeshTest, ExampleMeshesHaveThesisSize) {
+  // The default meshes give a full-order model of the thesis's size (6,000-8,000 free dof;
+  // the thesis had 6390 for the bar and 7218 for the PneuNet).
+  for (const char* name : {"bar", "pneunet"}) {
+    const RobotSpec r = load_robot(std::string(PROPRIO_EXAMPLES_DIR) + "/robots/" + name + ".yaml");
+    const Mesh m = make_mesh(r);
+    std::set<int> clamped;
+    for (const Region& f : r.fixed) {
+      const auto s = select_nodes(m, f, "fixed");
+      clamped.insert(s.begin(), s.end());
+    }
+    const int n = 3 * (m.node_count() - static_cast<int>(clamped.size()));
+    EXPECT_GE(n, 6000) << name;
+    EXPECT_LE(n, 8000) << name;
+    for (const ContactSpec& c : r.contacts) EXPECT_FALSE(select_nodes(m, c.region, c.name).empty());
+    for (const ChamberSpec& c : r.actuation) EXPECT_FALSE(select_faces(m, c.surface, c.name).empty());
+  }
+}
+
 TEST(MeshTest, EmptySelectionNamesWhat) {
   const Mesh m = make_mesh(box({0.01, 0.01, 0.01}, 0.005, ElementType::tet4));
   Region plane;
