@@ -441,6 +441,26 @@ TEST(MeshTest, MshImportWithGroups) {
   EXPECT_THROW(make_mesh(from_file(Geometry::Kind::msh, "not_an_stl.stl", ElementType::tet4, 0.0)), MeshError);
 }
 
+TEST(MeshTest, MshImportOrientsElementsPositively) {
+  // Element 2 of the file is listed with negative orientation (vertices 1 2 3 5); import swaps it.
+  for (ElementType el : {ElementType::tet4, ElementType::tet10}) {
+    const Mesh m = make_mesh(from_file(Geometry::Kind::msh, "two_tets_one_inverted.msh", el, 0.0));
+    ASSERT_EQ(m.element_count(), 2);
+    EXPECT_EQ(m.node_count(), el == ElementType::tet4 ? 5 : 5 + 9);  // 9 distinct edges
+    for (int e = 0; e < 2; ++e) EXPECT_NEAR(element_volume(m, e), 1.0 / 6.0, 1e-15) << e;
+    expect_closed_oriented(m);
+    EXPECT_EQ(m.boundary.cols(), 6);
+    EXPECT_NEAR(boundary_volume(m), 1.0 / 3.0, 1e-15);
+    if (el == ElementType::tet10)
+      for (int e = 0; e < 2; ++e)
+        for (int a = 0; a < 4; ++a)
+          for (int b = a + 1; b < 4; ++b) {
+            const Eigen::Vector3d mid = 0.5 * (m.nodes.col(m.elements(a, e)) + m.nodes.col(m.elements(b, e)));
+            EXPECT_LT((m.nodes.col(m.elements(tet10_edge_node(a, b), e)) - mid).norm(), 1e-15);
+          }
+  }
+}
+
 TEST(MeshTest, ExampleMeshesHaveThesisSize) {
   // The default meshes give a full-order model of the thesis's size (6,000-8,000 free dof;
   // the thesis had 6390 for the bar and 7218 for the PneuNet).
