@@ -86,20 +86,26 @@ void build_pneunet(const PneuNetParams& p) {
   const std::string problem = pneunet_problem(p);
   if (!problem.empty()) throw MeshError("PneuNet geometry: " + problem);
   const double W = p.width, H = p.height, L = p.length, b = p.base_thickness, w = p.wall;
-  const int n = p.chambers;
-  const double block = (L - (n - 1) * p.gap) / n;
+  const int R = p.chambers * p.ribs;
+  const double rib = (L - (R - 1) * p.gap) / R;
+  const auto z0 = [&](int j) { return j * (rib + p.gap); };  // start of rib j
   const int body = occ::addBox(0, 0, 0, W, H, L);
-  // Tools reach past the body in x and y so that no tool face coincides with a body face.
+  // Slot tools reach past the body in x and y so that no tool face coincides with a body face.
   const double pad = std::max({W, H, L});
+  const double channel_top = b + p.channel_height;
   gmsh::vectorpair tools;
-  for (int c = 0; c + 1 < n; ++c) {
-    const double z0 = (c + 1) * block + c * p.gap;
-    tools.push_back({3, occ::addBox(-pad, b, z0, W + 2 * pad, H - b + pad, p.gap)});
+  for (int j = 0; j + 1 < R; ++j) {
+    const bool same_chamber = (j + 1) % p.ribs != 0;
+    const double floor = same_chamber ? channel_top + w : b;
+    tools.push_back({3, occ::addBox(-pad, floor, z0(j) + rib, W + 2 * pad, H - floor + pad, p.gap)});
   }
-  for (int c = 0; c < n; ++c) {
-    const double z0 = c * (block + p.gap);
-    tools.push_back({3, occ::addBox(w, b, z0 + w, W - 2 * w, H - w - b, block - 2 * w)});
-  }
+  for (int j = 0; j < R; ++j) tools.push_back({3, occ::addBox(w, b, z0(j) + w, W - 2 * w, H - w - b, rib - 2 * w)});
+  for (int j = 0; j + 1 < R; ++j)
+    if ((j + 1) % p.ribs != 0) {
+      // From `wall` inside rib j's cavity to `wall` inside rib j+1's.
+      const double from = z0(j) + rib - 2 * w, to = z0(j + 1) + 2 * w;
+      tools.push_back({3, occ::addBox(0.5 * (W - p.channel_width), b, from, p.channel_width, p.channel_height, to - from)});
+    }
   gmsh::vectorpair out;
   std::vector<gmsh::vectorpair> out_map;
   occ::cut({{3, body}}, tools, out, out_map);
@@ -107,20 +113,19 @@ void build_pneunet(const PneuNetParams& p) {
   if (out.size() != 1 || out[0].first != 3)
     throw MeshError("PneuNet geometry: the boolean cut did not give one solid (got " +
                     std::to_string(out.size()) + " entities)");
-  // Each cavity's wall faces are the surfaces lying inside its box (outer faces never do: they are
-  // at least `wall` away).
+  // Chamber c's cavity faces are the surfaces inside the box around its ribs' cavities; outer
+  // faces never are (the slot faces span the full width, the rest is at least `wall` away).
   const double eps = 0.1 * std::min(w, p.gap);
-  for (int c = 0; c < n; ++c) {
-    const double z0 = c * (block + p.gap);
+  for (int c = 0; c < p.chambers; ++c) {
+    const double from = z0(c * p.ribs) + w, to = z0((c + 1) * p.ribs - 1) + rib - w;
     gmsh::vectorpair faces;
-    gmsh::model::getEntitiesInBoundingBox(w - eps, b - eps, z0 + w - eps, W - w + eps, H - w + eps,
-                                          z0 + block - w + eps, faces, 2);
+    gmsh::model::getEntitiesInBoundingBox(w - eps, b - eps, from - eps, W - w + eps, H - w + eps, to + eps, faces, 2);
     std::vector<int> tags;
     for (const auto& f : faces) tags.push_back(f.second);
     std::sort(tags.begin(), tags.end());
-    if (tags.size() != 6)
+    if (tags.size() < 6)
       throw MeshError("PneuNet geometry: chamber " + std::to_string(c) + " cavity has " +
-                      std::to_string(tags.size()) + " faces, expected 6");
+                      std::to_string(tags.size()) + " faces, expected at least 6");
     const int group = gmsh::model::addPhysicalGroup(2, tags);
     gmsh::model::setPhysicalName(2, group, "chamber_" + std::to_string(c));
   }

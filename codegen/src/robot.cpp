@@ -212,7 +212,8 @@ void parse_geometry(const Ctx& g, const std::filesystem::path& base_dir, Geometr
     geo.size = s.as_vec3();
     if ((geo.size.array() <= 0.0).any()) s.fail(s.where() + " must be > 0 in every axis");
   } else if (kind == "pneunet") {
-    g.only_keys({"kind", "length", "width", "height", "base_thickness", "wall", "gap", "chambers"});
+    g.only_keys({"kind", "length", "width", "height", "base_thickness", "wall", "gap", "chambers", "ribs",
+                 "channel_width", "channel_height"});
     geo.kind = Geometry::Kind::pneunet;
     PneuNetParams& p = geo.pneunet;
     if (g.has("length")) p.length = g.child("length").positive();
@@ -221,9 +222,15 @@ void parse_geometry(const Ctx& g, const std::filesystem::path& base_dir, Geometr
     if (g.has("base_thickness")) p.base_thickness = g.child("base_thickness").positive();
     if (g.has("wall")) p.wall = g.child("wall").positive();
     if (g.has("gap")) p.gap = g.child("gap").positive();
+    if (g.has("channel_width")) p.channel_width = g.child("channel_width").positive();
+    if (g.has("channel_height")) p.channel_height = g.child("channel_height").positive();
     if (g.has("chambers")) {
       p.chambers = g.child("chambers").as_int();
       if (p.chambers < 1) g.child("chambers").fail("'geometry.chambers' must be >= 1");
+    }
+    if (g.has("ribs")) {
+      p.ribs = g.child("ribs").as_int();
+      if (p.ribs < 1) g.child("ribs").fail("'geometry.ribs' must be >= 1");
     }
     const std::string problem = pneunet_problem(p);
     if (!problem.empty()) g.fail("inconsistent PneuNet geometry in 'geometry': " + problem);
@@ -437,14 +444,26 @@ RobotSpec parse_text(const std::string& yaml, const std::filesystem::path& base_
 
 std::string pneunet_problem(const PneuNetParams& p) {
   std::ostringstream os;
-  const double chamber_len = (p.length - (p.chambers - 1) * p.gap) / p.chambers;
-  if (p.chambers < 1) os << "chambers must be >= 1";
-  else if (2.0 * p.wall >= p.width) os << "2 * wall (" << 2 * p.wall << ") must be < width (" << p.width << ")";
-  else if (p.base_thickness + p.wall >= p.height)
+  if (p.chambers < 1 || p.ribs < 1) {
+    os << "chambers and ribs must be >= 1";
+    return os.str();
+  }
+  const int total = p.chambers * p.ribs;
+  const double rib = (p.length - (total - 1) * p.gap) / total;
+  // A channel reaches `wall` into each rib's cavity, so with ribs > 1 a cavity must be longer than
+  // that overlap.
+  const double min_rib = (p.ribs > 1 ? 3.0 : 2.0) * p.wall;
+  if (!(2.0 * p.wall < p.width)) os << "2 * wall (" << 2 * p.wall << ") must be < width (" << p.width << ")";
+  else if (!(p.base_thickness + p.wall < p.height))
     os << "base_thickness + wall (" << p.base_thickness + p.wall << ") must be < height (" << p.height << ")";
-  else if (!(chamber_len > 2.0 * p.wall))
-    os << "each chamber block ((length - (chambers - 1) * gap) / chambers = " << chamber_len
-       << ") must be longer than 2 * wall (" << 2 * p.wall << ")";
+  else if (!(rib > min_rib))
+    os << "each rib ((length - (chambers * ribs - 1) * gap) / (chambers * ribs) = " << rib
+       << ") must be longer than " << (p.ribs > 1 ? "3" : "2") << " * wall (" << min_rib << ")";
+  else if (p.ribs > 1 && !(p.channel_width <= p.width - 2.0 * p.wall))
+    os << "channel_width (" << p.channel_width << ") must be <= width - 2 * wall (" << p.width - 2 * p.wall << ")";
+  else if (p.ribs > 1 && !(p.base_thickness + p.channel_height + p.wall < p.height))
+    os << "base_thickness + channel_height + wall (" << p.base_thickness + p.channel_height + p.wall
+       << ") must be < height (" << p.height << "): the slots between ribs stop a wall above the channel";
   return os.str();
 }
 

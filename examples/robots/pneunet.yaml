@@ -9,9 +9,12 @@ geometry:
   height: 0.014          # m, along y, base layer included
   base_thickness: 0.004  # m, strain-limiting layer
   wall: 0.002            # m, cavity walls
-  gap: 0.002             # m, slot between the two chamber blocks
-  chambers: 2
-mesh: {element: tet10, size: 0.006}
+  gap: 0.002             # m, slot between neighbouring ribs
+  chambers: 2            # pressure chambers, one after the other along z
+  ribs: 3                # inflatable ribs per chamber, joined by a channel
+  channel_width: 0.004   # m, along x
+  channel_height: 0.002  # m, along y, on top of the base layer
+mesh: {element: tet10, size: 0.009}
 material:
   youngs_modulus: 1.0e5        # Pa, EcoFlex-like silicone
   poisson_ratio: 0.45

@@ -329,18 +329,22 @@ TEST(MeshTest, SelectPlaneBoxBand) {
   EXPECT_TRUE(std::is_sorted(inside.begin(), inside.end()));
 }
 
-TEST(MeshTest, PneuNetChambersAreClosedCavities) {
+static void check_pneunet(const PneuNetParams& p, double size) {
   RobotSpec r;
   r.name = "pn";
   r.geometry.kind = Geometry::Kind::pneunet;
-  const PneuNetParams p = r.geometry.pneunet;  // defaults: 2 chambers
+  r.geometry.pneunet = p;
   r.mesh.element = ElementType::tet10;
-  r.mesh.size = 0.008;
+  r.mesh.size = size;
   const Mesh m = make_mesh(r);
-  ASSERT_EQ(m.surface_groups.size(), 2u);
-  const double block = (p.length - (p.chambers - 1) * p.gap) / p.chambers;
-  const double cavity = (p.width - 2 * p.wall) * (p.height - p.wall - p.base_thickness) * (block - 2 * p.wall);
-  for (int c = 0; c < 2; ++c) {
+  ASSERT_EQ(static_cast<int>(m.surface_groups.size()), p.chambers);
+  const int R = p.chambers * p.ribs;
+  const double rib = (p.length - (R - 1) * p.gap) / R;
+  const double rib_cavity = (p.width - 2 * p.wall) * (p.height - p.wall - p.base_thickness) * (rib - 2 * p.wall);
+  // Each channel outside the two cavities it joins: through two walls and the slot.
+  const double channel = p.channel_width * p.channel_height * (p.gap + 2 * p.wall);
+  const double cavity = p.ribs * rib_cavity + (p.ribs - 1) * channel;
+  for (int c = 0; c < p.chambers; ++c) {
     const std::string name = "chamber_" + std::to_string(c);
     ASSERT_TRUE(m.surface_groups.count(name)) << name;
     const auto& faces = m.surface_groups.at(name);
@@ -349,25 +353,31 @@ TEST(MeshTest, PneuNetChambersAreClosedCavities) {
     // divergence theorem the group encloses exactly the cavity's volume (negative: normals inward).
     EXPECT_LT(normal_area_sum(m, faces).norm(), 1e-12 * p.width * p.width);
     double v = 0.0;
+    const double z0 = c * p.ribs * (rib + p.gap) + p.wall;
+    const double z1 = ((c + 1) * p.ribs - 1) * (rib + p.gap) + rib - p.wall;
     for (int f : faces) {
       const Eigen::Vector3d a = m.nodes.col(m.boundary(0, f)), b = m.nodes.col(m.boundary(1, f)),
                             cc = m.nodes.col(m.boundary(2, f));
       v += a.dot(b.cross(cc)) / 6.0;
-      // Every face of chamber c lies inside its cavity's box.
-      const double z0 = c * (block + p.gap) + p.wall;
+      // Every face of chamber c lies inside its ribs' span.
       for (int k = 0; k < 6; ++k) {
         const Eigen::Vector3d x = m.nodes.col(m.boundary(k, f));
         EXPECT_GE(x.z(), z0 - 1e-9);
-        EXPECT_LE(x.z(), z0 + block - 2 * p.wall + 1e-9);
+        EXPECT_LE(x.z(), z1 + 1e-9);
         EXPECT_GE(x.y(), p.base_thickness - 1e-9);
       }
     }
     EXPECT_NEAR(v, -cavity, 1e-9 * cavity) << name;
   }
+  // The solid: box minus the slots between the ribs (shallow within a chamber, down to the base
+  // between chambers) minus the cavities; one connected piece (validate_mesh checked it) with a
+  // closed, outward boundary.
+  const double shallow = p.width * (p.height - p.base_thickness - p.channel_height - p.wall) * p.gap;
+  const double deep = p.width * (p.height - p.base_thickness) * p.gap;
+  const double slots = p.chambers * (p.ribs - 1) * shallow + (p.chambers - 1) * deep;
   // The solid: box minus the slot between the blocks minus the cavities; one connected piece with
   // a closed, outward boundary (validate_mesh checked connectivity).
-  const double slot = p.width * (p.height - p.base_thickness) * p.gap;
-  const double solid = p.width * p.height * p.length - slot - 2 * cavity;
+  const double solid = p.width * p.height * p.length - slots - p.chambers * cavity;
   EXPECT_NEAR(total_volume(m), solid, 1e-9 * solid);
   EXPECT_NEAR(boundary_volume(m), solid, 1e-9 * solid);
   expect_closed_oriented(m);
@@ -386,8 +396,22 @@ TEST(MeshTest, PneuNetChambersAreClosedCavities) {
   EXPECT_NEAR(normal_area_sum(m, select_faces(m, tip, "tip")).z(), p.width * p.height, 1e-12);
   Region group;
   group.kind = Region::Kind::group;
-  group.group = "chamber_1";
-  EXPECT_EQ(select_faces(m, group, "chamber 1"), m.surface_groups.at("chamber_1"));
+  group.group = "chamber_0";
+  EXPECT_EQ(select_faces(m, group, "chamber 0"), m.surface_groups.at("chamber_0"));
+}
+
+TEST(MeshTest, PneuNetChambersAreClosedCavities) {
+  const PneuNetParams defaults;  // 2 chambers of 3 ribs joined by channels
+  ASSERT_GT(defaults.ribs, 1);
+  check_pneunet(defaults, 0.01);
+  PneuNetParams blocks;  // one rib per chamber: no channels, every slot down to the base
+  blocks.chambers = 3;
+  blocks.ribs = 1;
+  check_pneunet(blocks, 0.01);
+  PneuNetParams one;  // a single chamber of 4 ribs
+  one.chambers = 1;
+  one.ribs = 4;
+  check_pneunet(one, 0.01);
 }
 
 TEST(MeshTest, StlCubeImport) {

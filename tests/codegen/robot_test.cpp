@@ -265,9 +265,29 @@ TEST(RobotTest, PneuNetParametersChecked) {
   };
   EXPECT_NE(bad("wall: 0.01").find("2 * wall"), std::string::npos);
   EXPECT_NE(bad("base_thickness: 0.013").find("base_thickness + wall"), std::string::npos);
-  EXPECT_NE(bad("chambers: 20").find("longer than 2 * wall"), std::string::npos);
+  EXPECT_NE(bad("chambers: 20").find("must be longer than 3 * wall"), std::string::npos);
+  EXPECT_NE(bad("chambers: 20, ribs: 1").find("must be longer than 2 * wall"), std::string::npos);
+  EXPECT_NE(bad("channel_width: 0.013").find("channel_width (0.013) must be <= width - 2 * wall"), std::string::npos);
+  EXPECT_NE(bad("channel_height: 0.008").find("base_thickness + channel_height + wall"), std::string::npos);
+  EXPECT_EQ(bad("channel_height: 0.008, ribs: 1"), "");  // no channel without several ribs
+  EXPECT_NE(bad("ribs: 0").find("'geometry.ribs' must be >= 1"), std::string::npos);
   EXPECT_NE(bad("chambers: 0").find("'geometry.chambers' must be >= 1"), std::string::npos);
-  EXPECT_NE(bad("ribs: 3").find("unknown key 'ribs' in 'geometry'"), std::string::npos);
+  EXPECT_NE(bad("rib: 3").find("unknown key 'rib' in 'geometry'"), std::string::npos);
+  const RobotSpec custom = parse_robot(with("kind: cylinder, length: 0.15, radius: 0.005",
+                                            "kind: pneunet, length: 0.1, width: 0.02, height: 0.015, base_thickness: 0.003, "
+                                            "wall: 0.0015, gap: 0.001, chambers: 3, ribs: 4, channel_width: 0.005, "
+                                            "channel_height: 0.0025"));
+  const PneuNetParams& q = custom.geometry.pneunet;
+  EXPECT_DOUBLE_EQ(q.length, 0.1);
+  EXPECT_DOUBLE_EQ(q.width, 0.02);
+  EXPECT_DOUBLE_EQ(q.height, 0.015);
+  EXPECT_DOUBLE_EQ(q.base_thickness, 0.003);
+  EXPECT_DOUBLE_EQ(q.wall, 0.0015);
+  EXPECT_DOUBLE_EQ(q.gap, 0.001);
+  EXPECT_EQ(q.chambers, 3);
+  EXPECT_EQ(q.ribs, 4);
+  EXPECT_DOUBLE_EQ(q.channel_width, 0.005);
+  EXPECT_DOUBLE_EQ(q.channel_height, 0.0025);
 }
 
 TEST(RobotTest, PathsResolveAgainstRobotFolder) {

@@ -35,10 +35,14 @@ struct Region {
 /// PneuNet bending actuator (one segment). Documented in docs/robot-file.md with a sketch.
 /// Axis along +z from the clamped base (z = 0) to the tip (z = length); the strain-limiting
 /// base layer is on the -y side; chambers are cavities in the body above it.
-/// Built as: a box [0, width] x [0, height] x [0, length]; above the base layer (y > base_thickness)
-/// it is split into `chambers` blocks along z by slots `gap` wide (the PneuNet's corrugation);
-/// block c holds one closed cavity [wall, width - wall] x [base_thickness, height - wall] x
-/// [z0_c + wall, z1_c - wall], whose wall faces form the physical surface group "chamber_c".
+/// Built as: a box [0, width] x [0, height] x [0, length] whose part above the base layer is cut
+/// into R = chambers * ribs equal ribs along z by slots `gap` wide (the PneuNet's corrugation).
+/// Rib j spans z in [j (l + gap), j (l + gap) + l], l = (length - (R - 1) gap) / R, and holds a
+/// closed cavity [wall, width - wall] x [base_thickness, height - wall] x [z0_j + wall, z1_j - wall].
+/// The ribs of one chamber are joined by channels (channel_width x channel_height, centred in x,
+/// on top of the base layer) running under the slots between them; those slots stop `wall` above
+/// the channel, the slots between chambers go down to the base layer. Chamber c's cavity (its ribs'
+/// cavities and channels) is one closed surface, the physical surface group "chamber_c".
 struct PneuNetParams {
   double length = 0.08;          ///< overall length along z
   double width = 0.016;          ///< along x
@@ -46,7 +50,10 @@ struct PneuNetParams {
   double base_thickness = 0.004; ///< strain-limiting layer (solid) on the -y side
   double wall = 0.002;           ///< wall thickness around the cavities
   int chambers = 2;              ///< number of pressure chambers along z
-  double gap = 0.002;            ///< slot between neighbouring chamber blocks, along z
+  double gap = 0.002;            ///< slot between neighbouring ribs, along z
+  int ribs = 3;                  ///< inflatable ribs per chamber, joined by channels
+  double channel_width = 0.004;  ///< along x, of the channel joining a chamber's ribs
+  double channel_height = 0.002; ///< along y, of that channel (it sits on the base layer)
 };
 
 /// Why these PneuNet parameters cannot be built ("" if they can): walls thicker than the body,
