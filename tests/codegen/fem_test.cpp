@@ -5,6 +5,7 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -15,6 +16,7 @@
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/modes.hpp"
+#include "proprio/codegen/robot.hpp"
 #include "support/box_mesh.hpp"
 
 namespace {
@@ -515,6 +517,65 @@ TEST(FemCantilever, Tet4ConvergesUnderRefinement) {
     previous_deflection = r.deflection_error;
     previous_frequency = r.frequency_error;
   }
+}
+
+// The same on a gmsh mesh of the thesis's bar (examples/robots/bar.yaml: cylinder L = 0.15 m,
+// r = 0.005 m, L / d = 15, nu = 0.45), tet10 with curved boundary elements, tip force on the end
+// face. Euler-Bernoulli with I = pi r^4 / 4; shear adds about 0.3% at this slenderness.
+TEST(FemCantilever, GmshCylinderTet10MatchesEulerBernoulli) {
+  RobotSpec r = proprio::codegen::load_robot(std::string(PROPRIO_EXAMPLES_DIR) + "/robots/bar.yaml");
+  const double L = r.geometry.length, radius = r.geometry.radius;
+  r.mesh.element = ElementType::tet10;
+  r.mesh.size = 0.003;
+  r.contacts = {{"tip", plane(Vector3d(0, 0, L), Vector3d::UnitZ())}};
+  const Mesh mesh = proprio::codegen::make_mesh(r);
+  const FemModel model = proprio::codegen::assemble(r, mesh);
+  Cholesky K(model.K);
+  ASSERT_EQ(K.info(), Eigen::Success);
+  EXPECT_LT((resultants(model, model.contacts[0].A_e) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  const double F = 1e-3, E = r.material.youngs_modulus, I = std::numbers::pi * std::pow(radius, 4) / 4;
+  const double A = std::numbers::pi * radius * radius;
+  const VectorXd u = K.solve(VectorXd(model.contacts[0].A_e * Vector3d(0, F, 0)));
+  const double tip = (proprio::codegen::point_interpolation(model, Vector3d(0, 0, L)) * u)[1];
+  const double deflection_error = tip / (F * std::pow(L, 3) / (3 * E * I)) - 1.0;
+  const double f1 = proprio::codegen::lowest_modes(model.K, model.M, 2).frequencies_hz()[0];
+  const double beam_f1 =
+      1.8751 * 1.8751 / (2 * std::numbers::pi) * std::sqrt(E * I / (r.material.density * A * std::pow(L, 4)));
+  const double frequency_error = f1 / beam_f1 - 1.0;
+  std::printf("gmsh cylinder tet10 cantilever (%d dof): deflection error %+.3f%%, frequency error %+.3f%%\n", model.n(),
+              100 * deflection_error, 100 * frequency_error);
+  EXPECT_LT(std::abs(deflection_error), 0.02);
+  EXPECT_LT(std::abs(frequency_error), 0.02);
+}
+
+// PneuNet chambers (examples/robots/pneunet.yaml): each chamber's cavity is closed, so the
+// pressure resultant vanishes, and x^T B_p = 3 V_cavity > 0 (pressure inflates). Inflating the
+// chambers above the strain-limiting base (-y side) bends the tip towards -y.
+TEST(FemLoads, PneuNetChambersAreClosedAndBendTheActuator) {
+  const RobotSpec r = proprio::codegen::load_robot(std::string(PROPRIO_EXAMPLES_DIR) + "/robots/pneunet.yaml");
+  const Mesh mesh = proprio::codegen::make_mesh(r);
+  const FemModel model = proprio::codegen::assemble(r, mesh);
+  ASSERT_EQ(model.p(), 2);
+  const VectorXd x = free_part(model, nodal(mesh, [](const Vector3d& y) { return y; }));
+  const Eigen::Matrix3Xd resultant = resultants(model, model.B_p);
+  for (int c = 0; c < model.p(); ++c) {
+    double area = 0.0;  // of the faceted (vertex) surface, close enough for a scale
+    for (int f : model.chambers[static_cast<std::size_t>(c)].faces) {
+      const Vector3d a = mesh.nodes.col(mesh.boundary(0, f)), b = mesh.nodes.col(mesh.boundary(1, f)),
+                     d = mesh.nodes.col(mesh.boundary(2, f));
+      area += 0.5 * (b - a).cross(d - a).norm();
+    }
+    EXPECT_GT(area, 0.0);
+    EXPECT_LT(resultant.col(c).norm(), 1e-12 * area) << "chamber " << c;
+    EXPECT_GT(model.B_p.col(c).dot(x), 0.0) << "chamber " << c;
+  }
+  Cholesky K(model.K);
+  ASSERT_EQ(K.info(), Eigen::Success);
+  const VectorXd u = K.solve(VectorXd(model.B_p * Eigen::Vector2d(1000.0, 1000.0)));
+  const Vector3d tip_centre(r.geometry.pneunet.width / 2, r.geometry.pneunet.height / 2, r.geometry.pneunet.length);
+  const Vector3d tip = proprio::codegen::point_interpolation(model, tip_centre) * u;
+  EXPECT_LT(tip[1], 0.0) << "tip displacement " << tip.transpose();
+  EXPECT_GT(std::abs(tip[1]), 10 * std::abs(tip[0]));
 }
 
 }  // namespace
