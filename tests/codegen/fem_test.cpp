@@ -578,4 +578,43 @@ TEST(FemLoads, PneuNetChambersAreClosedAndBendTheActuator) {
   EXPECT_GT(std::abs(tip[1]), 10 * std::abs(tip[0]));
 }
 
+// The thesis's bar as shipped (examples/robots/bar.yaml): 10 surface-band contact segments along
+// z. Each band's A_e carries the unit force on the bar's surface; the first band touches
+// the clamp at z = 0, where part of the load goes straight into the support. The IMU sites lie on
+// the true cylinder, which the curved tet10 boundary approximates: they interpolate within a
+// fraction of the mesh size.
+TEST(FemLoads, BarSegmentsAndImuSites) {
+  const RobotSpec r = proprio::codegen::load_robot(std::string(PROPRIO_EXAMPLES_DIR) + "/robots/bar.yaml");
+  const Mesh mesh = proprio::codegen::make_mesh(r);
+  const FemModel model = proprio::codegen::assemble(r, mesh);
+  ASSERT_EQ(model.contacts.size(), 10u);
+  for (std::size_t k = 0; k < model.contacts.size(); ++k) {
+    const auto& group = model.contacts[k];
+    const Eigen::Matrix3Xd resultant = resultants(model, group.A_e);
+    if (k == 0) {
+      EXPECT_GT(resultant.diagonal().minCoeff(), 0.5) << group.name;
+      EXPECT_LE(resultant.diagonal().maxCoeff(), 1.0 + 1e-12) << group.name;
+    } else {
+      EXPECT_LT((resultant - Eigen::Matrix3d::Identity()).norm(), 1e-12) << group.name;
+    }
+    // Every loaded node lies on the surface within the band: the lateral surface, or the end caps
+    // for the first and last band (a band holds every boundary node in its z range).
+    const double lo = 0.015 * static_cast<double>(k), hi = lo + 0.015;
+    for (int node : group.nodes) {
+      const Vector3d x = mesh.nodes.col(node);
+      const bool cap = std::abs(x[2]) < 1e-9 || std::abs(x[2] - r.geometry.length) < 1e-9;
+      if (!cap) {
+        EXPECT_NEAR(x.head<2>().norm(), r.geometry.radius, 1e-3 * r.geometry.radius) << group.name;
+      }
+      EXPECT_GE(x[2], lo - 1e-9);
+      EXPECT_LE(x[2], hi + 1e-9);
+    }
+  }
+  const VectorXd positions = free_part(model, nodal(mesh, [](const Vector3d& x) { return x; }));
+  for (const auto& imu : r.sensors.imus) {
+    const SparseMatrix P = proprio::codegen::point_interpolation(model, imu.at);
+    EXPECT_LT((P * positions - imu.at).norm(), 0.05 * r.mesh.size) << imu.name;
+  }
+}
+
 }  // namespace

@@ -15,9 +15,13 @@ namespace proprio::codegen {
 using SparseMatrix = Eigen::SparseMatrix<double>;  // column-major, int indices
 
 /// One contact case's input: a 3D force on a node group, A_e is n x 3, resultant = f (eq. 2.2).
+/// The force is a uniform traction f / area over the boundary faces the region selects (all of a
+/// face's nodes selected), distributed consistently with the face's shape functions (tri3/tri6):
+/// node a gets f * integral(N_a dA) / area. A region that selects nodes but no whole face splits
+/// f equally over them. Rows of clamped dofs are dropped (that part goes into the support).
 struct ContactGroup {
   std::string name;
-  std::vector<int> nodes;  ///< mesh node indices of the group
+  std::vector<int> nodes;  ///< mesh node indices of the group (nodes of its faces, sorted)
   SparseMatrix A_e;        ///< n x 3 (free dofs)
 };
 
@@ -65,8 +69,12 @@ UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material)
 FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
 
 /// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
-/// (shape functions of the element containing the point; nearest element if the point is
-/// slightly outside, within `tolerance`). Throws ModelError if the point is outside the mesh.
+/// (shape functions of the element containing the point, found through the inverse of its
+/// isoparametric map, so curved tet10 work too). A point outside every element but within
+/// `tolerance` (m) of the boundary is evaluated at its nearest boundary point; `tolerance` < 0
+/// means half the mean boundary edge length (covers the chord error of a faceted curved
+/// surface). Clamped dofs have no column (their displacement is zero). Throws ModelError if the
+/// point is outside the mesh or not finite. Cost: a scan over the elements (offline use).
 SparseMatrix point_interpolation(const FemModel& model, const Eigen::Vector3d& point,
                                  double tolerance = -1.0);
 
