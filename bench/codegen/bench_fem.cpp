@@ -81,12 +81,17 @@ void BM_Assemble(benchmark::State& state) {
 /// Symbolic analysis (AMD ordering) plus numeric supernodal Cholesky of the clamped K.
 void BM_FactorizeK(benchmark::State& state) {
   const Case& c = get_case(kRobots[state.range(0)], static_cast<int>(state.range(1)));
+  double fill = 0.0, flops = 0.0;
   for (auto _ : state) {
     Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt(c.model.K);
     if (llt.info() != Eigen::Success) state.SkipWithError("K is not positive definite");
     benchmark::DoNotOptimize(&llt);
+    fill = llt.cholmod().lnz;  // nnz(L) and flop count of the chosen ordering (CHOLMOD's analysis)
+    flops = llt.cholmod().fl;
   }
   label(state, c);
+  state.counters["nnz_L"] = fill;
+  state.counters["Gflop"] = 1e-9 * flops;
 }
 
 /// Numeric refactorization only (symbolic analysis reused), of the PMI matrix M1 (MATH.md §2).

@@ -164,15 +164,20 @@ void element_matrices(const Mesh& mesh, int e, const Lame& lame, double density,
     const auto [J, det] = jacobian(qp.barycentric);
     G = dN * J.inverse();  // rows: (dN_a/dxi) J^{-1} = (grad N_a)^T
     const double wd = w * det;
+    // Upper blocks only, mirrored below: K comes out symmetric to the bit (the Matrix Market
+    // export stores it as symmetric), at half the cost.
     for (int b = 0; b < k; ++b) {
-      for (int a = 0; a < k; ++a) {
+      for (int a = 0; a <= b; ++a) {
         const Eigen::RowVector3d ga = G.row(a), gb = G.row(b);
-        Eigen::Matrix3d block = lame.lambda * ga.transpose() * gb + lame.mu * gb.transpose() * ga;
+        const Eigen::Matrix3d P = ga.transpose() * gb;  // P_ij = g_a,i g_b,j; symmetric when a == b
+        Eigen::Matrix3d block = lame.lambda * P + lame.mu * P.transpose();
         block.diagonal().array() += lame.mu * ga.dot(gb);
         Ke.block<3, 3>(3 * a, 3 * b) += wd * block;
       }
     }
   }
+  for (int b = 0; b < k; ++b)
+    for (int a = 0; a < b; ++a) Ke.block<3, 3>(3 * b, 3 * a) = Ke.block<3, 3>(3 * a, 3 * b).transpose();
 
   // Consistent mass: rho integral of N_a N_b, the same for each component (degree 4 for tet10).
   Eigen::MatrixXd scalar_mass = Eigen::MatrixXd::Zero(k, k);
@@ -180,6 +185,7 @@ void element_matrices(const Mesh& mesh, int e, const Lame& lame, double density,
     const auto [J, det] = jacobian(qp.barycentric);
     scalar_mass.noalias() += (qp.weight * det * density) * (N * N.transpose());
   }
+  scalar_mass.triangularView<Eigen::StrictlyLower>() = scalar_mass.transpose();  // symmetric to the bit
   for (int b = 0; b < k; ++b)
     for (int a = 0; a < k; ++a) Me.block<3, 3>(3 * a, 3 * b).diagonal().setConstant(scalar_mass(a, b));
 }

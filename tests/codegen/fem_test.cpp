@@ -169,8 +169,8 @@ TEST_P(FemBothElements, TotalMassIsRhoV) {
     const VectorXd u = nodal(mesh, [c](const Vector3d&) { return Vector3d(Vector3d::Unit(c)); });
     EXPECT_NEAR(u.dot(m.M * u), 1070.0 * volume, 1e-12 * 1070.0 * volume) << "axis " << c;
   }
-  EXPECT_LT(symmetry_error(m.M), 1e-14);
-  EXPECT_LT(symmetry_error(m.K), 1e-14);
+  EXPECT_EQ(symmetry_error(m.M), 0.0);
+  EXPECT_EQ(symmetry_error(m.K), 0.0);
 }
 
 // Unclamped K has exactly the 6 rigid-body modes as null space: K r = 0 for the three
@@ -245,8 +245,9 @@ TEST_P(FemBothElements, ClampedMatricesAreSymmetricPositiveDefinite) {
   for (int i = 0; i < model.n(); ++i)
     EXPECT_EQ(model.free_of_global[static_cast<std::size_t>(model.global_of_free[static_cast<std::size_t>(i)])], i);
   EXPECT_EQ(model.K.rows(), model.n());
-  EXPECT_LT(symmetry_error(model.K), 1e-12);
-  EXPECT_LT(symmetry_error(model.M), 1e-12);
+  // Symmetric to the bit (the Matrix Market export relies on it).
+  EXPECT_EQ(symmetry_error(model.K), 0.0);
+  EXPECT_EQ(symmetry_error(model.M), 0.0);
   Cholesky K(model.K), M(model.M);
   EXPECT_EQ(K.info(), Eigen::Success);
   EXPECT_EQ(M.info(), Eigen::Success);
