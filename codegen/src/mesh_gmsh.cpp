@@ -76,7 +76,12 @@ void set_size(double size) {
 
 void generate(const RobotSpec& robot) {
   gmsh::model::mesh::generate(3);
-  gmsh::model::mesh::setOrder(robot.mesh.element == ElementType::tet10 ? 2 : 1);
+  if (robot.mesh.element == ElementType::tet10) {
+    // An STL is a faceted surface: bending mid-nodes onto its reparametrisation gains nothing
+    // and can fold elements, so its tet10 mid-nodes stay at the edge midpoints.
+    gmsh::option::setNumber("Mesh.SecondOrderLinear", robot.geometry.kind == Geometry::Kind::stl ? 1 : 0);
+    gmsh::model::mesh::setOrder(2);
+  }
 }
 
 // ---- geometries ---------------------------------------------------------------------------------
@@ -221,6 +226,25 @@ void build_msh(const Geometry& g) {
 
 // ---- conversion to our Mesh -----------------------------------------------------------------------
 
+/// On a coarse mesh of a curved body, gmsh's geometry-following mid-nodes can fold a tet10 (its
+/// Jacobian changes sign inside although its vertices are positive). Move the mid-nodes of each
+/// folded element back to its straight edge midpoints — a straight tet10 is as valid as its tet4 —
+/// and repeat, since this bends the neighbours sharing those edges a little. Deterministic.
+void straighten_folded(Mesh& mesh) {
+  for (int pass = 0; pass < 8; ++pass) {
+    int folded = 0;
+    for (int e = 0; e < mesh.element_count(); ++e) {
+      if (element_min_jacobian(mesh, e) > 0.0) continue;
+      ++folded;
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b)
+          mesh.nodes.col(mesh.elements(tet10_edge_node(a, b), e)) =
+              0.5 * (mesh.nodes.col(mesh.elements(a, e)) + mesh.nodes.col(mesh.elements(b, e)));
+    }
+    if (folded == 0) return;
+  }
+}
+
 /// Read gmsh's current 3D mesh into ours: our tet10 ordering, positive orientation, contiguous
 /// numbering of the nodes the elements use (in order of first use), outward boundary, and the
 /// physical surface groups mapped onto boundary faces.
@@ -283,6 +307,7 @@ Mesh extract(ElementType element, const std::string& what) {
         std::swap(mesh.elements(8, e), mesh.elements(9, e));
       }
     }
+  if (npe == 10) straighten_folded(mesh);
   compute_boundary(mesh);
 
   // Physical surface groups -> boundary faces, matched by their sorted vertex triple.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -35,6 +36,16 @@ double tet10_jacobian(const Mesh& m, int e, double l1, double l2, double l3) {
 }
 
 }  // namespace
+
+double element_min_jacobian(const Mesh& m, int e) {
+  if (m.element != ElementType::tet10) return 6.0 * element_volume(m, e);
+  // Nodes of the reference tet10 in (L1, L2, L3).
+  static const double pts[10][3] = {{0, 0, 0},   {1, 0, 0},  {0, 1, 0},  {0, 0, 1},    {.5, 0, 0},
+                                    {.5, .5, 0}, {0, .5, 0}, {0, 0, .5}, {.5, 0, .5}, {0, .5, .5}};
+  double j = std::numeric_limits<double>::infinity();
+  for (const auto& p : pts) j = std::min(j, tet10_jacobian(m, e, p[0], p[1], p[2]));
+  return j;
+}
 
 double element_volume(const Mesh& m, int e) {
   const Eigen::Vector3d v0 = vertex(m, e, 0);
@@ -70,22 +81,17 @@ void validate_mesh(const Mesh& m) {
       throw MeshError(os.str());
     }
   }
-  if (npe == 10) {
-    // Nodes of the reference tet10 in (L1, L2, L3).
-    static const double pts[10][3] = {{0, 0, 0},   {1, 0, 0},     {0, 1, 0},   {0, 0, 1},     {.5, 0, 0},
-                                      {.5, .5, 0}, {0, .5, 0},    {0, 0, .5},  {.5, 0, .5},   {0, .5, .5}};
-    for (int e = 0; e < m.element_count(); ++e)
-      for (const auto& p : pts) {
-        const double j = tet10_jacobian(m, e, p[0], p[1], p[2]);
-        if (!(j > 1e-12 * 6.0 * mean)) {
-          std::ostringstream os;
-          os.precision(3);
-          os << "mesh: element " << e << " is inverted inside (curved tet10 with Jacobian " << j
-             << " at natural point (" << p[0] << ", " << p[1] << ", " << p[2] << "))";
-          throw MeshError(os.str());
-        }
+  if (npe == 10)
+    for (int e = 0; e < m.element_count(); ++e) {
+      const double j = element_min_jacobian(m, e);
+      if (!(j > 1e-12 * 6.0 * mean)) {
+        std::ostringstream os;
+        os.precision(3);
+        os << "mesh: element " << e << " is inverted inside (curved tet10 whose Jacobian reaches " << j
+           << " m^3 at a node)";
+        throw MeshError(os.str());
       }
-  }
+    }
 
   std::vector<char> used(static_cast<std::size_t>(N), 0);
   for (int e = 0; e < m.element_count(); ++e)

@@ -195,6 +195,34 @@ TEST(MeshTest, Tet10CylinderMidNodesOnSurface) {
   EXPECT_NO_THROW(validate_mesh(m));
 }
 
+TEST(MeshTest, CoarseCurvedTet10IsUnfolded) {
+  // Mesh size above the radius: gmsh's curved mid-nodes fold some tet10s (their Jacobian changes
+  // sign); make_mesh straightens those elements instead of failing or returning them.
+  for (double h : {0.0058, 0.0071, 0.0093}) {
+    const Mesh m = make_mesh(cylinder(0.15, 0.005, h, ElementType::tet10));
+    for (int e = 0; e < m.element_count(); ++e) ASSERT_GT(element_min_jacobian(m, e), 0.0) << "h " << h << " element " << e;
+  }
+}
+
+TEST(MeshTest, ValidateRejectsFoldedTet10) {
+  Mesh m;
+  m.element = ElementType::tet10;
+  m.nodes.resize(3, 10);
+  m.nodes.leftCols(4) << 0, 1, 0, 0,  //
+      0, 0, 1, 0,                     //
+      0, 0, 0, 1;
+  m.elements.resize(10, 1);
+  for (int k = 0; k < 10; ++k) m.elements(k, 0) = k;
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b) m.nodes.col(tet10_edge_node(a, b)) = 0.5 * (m.nodes.col(a) + m.nodes.col(b));
+  EXPECT_EQ(mesh_error(m), "");
+  EXPECT_NEAR(element_min_jacobian(m, 0), 1.0, 1e-14);  // 6 x volume for a straight tet
+  m.nodes.col(4) << 0.5, 0.0, 0.9;  // mid-node of edge (0,1) pulled past the opposite face
+  EXPECT_GT(element_volume(m, 0), 0.0);  // the vertices are still fine
+  const std::string e = mesh_error(m);
+  EXPECT_NE(e.find("element 0 is inverted inside"), std::string::npos) << e;
+}
+
 TEST(MeshTest, Deterministic) {
   const RobotSpec spec = cylinder(0.04, 0.005, 0.003, ElementType::tet10);
   const Mesh a = make_mesh(spec), b = make_mesh(spec);
@@ -424,6 +452,20 @@ TEST(MeshTest, StlCubeImport) {
   EXPECT_GT(m.element_count(), 12);  // remeshed at the requested size, not just the 12 facets
   expect_closed_oriented(m);
   EXPECT_NEAR(boundary_volume(m), 1e-6, 1e-15);
+}
+
+TEST(MeshTest, StlCurvedSurfaceTet10) {
+  // cylinder_r5_l30_mm.stl: a binary STL of a cylinder r = 5 mm, L = 30 mm faceted by gmsh at 3 mm.
+  // Its tet10 mid-nodes stay straight (a faceted surface has nothing to curve onto) and no element
+  // may fold.
+  RobotSpec r = from_file(Geometry::Kind::stl, "cylinder_r5_l30_mm.stl", ElementType::tet10, 0.004);
+  r.geometry.scale = 1e-3;
+  const Mesh m = make_mesh(r);
+  const double exact = M_PI * 25e-6 * 0.03;
+  EXPECT_LT(total_volume(m), exact);
+  EXPECT_GT(total_volume(m), exact * inscribed_fraction(0.005, 0.004));
+  for (int e = 0; e < m.element_count(); ++e) ASSERT_GT(element_min_jacobian(m, e), 0.0) << e;
+  expect_closed_oriented(m);
 }
 
 TEST(MeshTest, StlErrors) {

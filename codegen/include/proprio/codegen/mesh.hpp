@@ -51,6 +51,11 @@ MeshQuality mesh_quality(const Mesh& mesh);
 /// Signed volume of element e from its four vertices (straight-sided), m^3.
 double element_volume(const Mesh& mesh, int e);
 
+/// Smallest Jacobian determinant of element e's map from the reference tet, over its nodes
+/// (tet4: 6 x volume everywhere; tet10: checked at the ten nodes, since curved mid-nodes can
+/// fold an element whose vertices are positively oriented). m^3.
+double element_min_jacobian(const Mesh& mesh, int e);
+
 /// Recompute mesh.boundary from the elements: every face that belongs to exactly one element,
 /// oriented outward (right-hand rule), with tri6 mid-nodes for tet10. Elements must already be
 /// positively oriented. Columns are sorted (by element, then local face), so the result is
