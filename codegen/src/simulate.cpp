@@ -1,0 +1,216 @@
+// The full-order PMI scheme (MATH.md §2): PmiSimulator.
+#include <Eigen/CholmodSupport>
+#include <cmath>
+#include <cstring>
+
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/simulate.hpp"
+
+namespace proprio::codegen {
+
+namespace {
+
+/// CHOLMOD supernodal Cholesky of M1 whose solve reuses its output and workspace across calls
+/// (cholmod_solve2): Eigen's solve() allocates a new cholmod_dense result per call, which a
+/// 10^4-step run would do 10^4 times. Derives from Eigen's wrapper to reach its factor.
+class ReusableCholesky : public Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> {
+ public:
+  // CHOLMOD's own warning print is silenced: a failed factorization is reported by our Error.
+  ReusableCholesky() { cholmod().print = 0; }
+  ReusableCholesky(const ReusableCholesky&) = delete;
+  ReusableCholesky& operator=(const ReusableCholesky&) = delete;
+  ~ReusableCholesky() {
+    cholmod_free_dense(&x_, &cholmod());
+    cholmod_free_dense(&y_, &cholmod());
+    cholmod_free_dense(&e_, &cholmod());
+  }
+
+  /// x = M1^{-1} b; b and x must not alias, both of size n.
+  void solve_into(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    cholmod_dense rhs;
+    std::memset(&rhs, 0, sizeof rhs);
+    rhs.nrow = rhs.nzmax = rhs.d = static_cast<std::size_t>(b.size());
+    rhs.ncol = 1;
+    rhs.x = const_cast<double*>(b.data());  // read only (cholmod_solve2 takes a non-const B)
+    rhs.xtype = CHOLMOD_REAL;
+    rhs.dtype = CHOLMOD_DOUBLE;
+    if (!cholmod_solve2(CHOLMOD_A, this->m_cholmodFactor, &rhs, nullptr, &x_, nullptr, &y_, &e_,
+                        &cholmod()))
+      throw Error("PMI: CHOLMOD solve failed (status " + std::to_string(cholmod().status) + ")");
+    std::memcpy(x.data(), x_->x, static_cast<std::size_t>(b.size()) * sizeof(double));
+  }
+
+ private:
+  cholmod_dense* x_ = nullptr;  // solution, reused
+  cholmod_dense* y_ = nullptr;  // workspace, reused
+  cholmod_dense* e_ = nullptr;  // workspace, reused
+};
+
+void check_square(const SparseMatrix& m, Eigen::Index n, const char* name) {
+  if (m.rows() != n || m.cols() != n)
+    throw Error(std::string("PMI: ") + name + " is " + std::to_string(m.rows()) + " x " +
+                std::to_string(m.cols()) + ", expected " + std::to_string(n) + " x " +
+                std::to_string(n));
+}
+
+}  // namespace
+
+struct PmiSimulator::Impl {
+  double dt = 0.0;
+  SparseMatrix M, K, M2;
+  std::vector<SparseMatrix> contact_loads;  // A_e of each contact case (n x 3)
+  SparseMatrix B_p;                         // n x p
+  int chambers = 0;
+  bool from_model = false;
+  int contact_case = -1;
+  ReusableCholesky M1;
+  Eigen::VectorXd x, v, v_next, u, rhs;
+  mutable Eigen::VectorXd work;
+  long steps = 0;
+
+  void setup(const SparseMatrix& C) {
+    const Eigen::Index n = M.rows();
+    if (n == 0) throw Error("PMI: the model has no free degree of freedom");
+    check_square(M, n, "M");
+    check_square(K, n, "K");
+    check_square(C, n, "C");
+    if (!(dt > 0.0) || !std::isfinite(dt))
+      throw Error("PMI: the time step must be positive, got " + std::to_string(dt));
+    // MATH.md §2: M1 = M/T + C/2 + K T/4, M2 = -M/T + C/2 + K T/4.
+    const SparseMatrix M1_matrix = (1.0 / dt) * M + 0.5 * C + (0.25 * dt) * K;
+    M2 = (-1.0 / dt) * M + 0.5 * C + (0.25 * dt) * K;
+    M1.compute(M1_matrix);
+    if (M1.info() != Eigen::Success)
+      throw Error("PMI: M/T + C/2 + K T/4 is not positive definite (n = " + std::to_string(n) +
+                  "); are M and K symmetric positive definite, i.e. is the model clamped?");
+    x = v = v_next = u = rhs = work = Eigen::VectorXd::Zero(n);
+  }
+
+  void advance() {
+    // M1 v_{k+1} = u_k - M2 v_k - K x_k;  x_{k+1} = x_k + (T/2)(v_k + v_{k+1}).
+    rhs = u;
+    rhs.noalias() -= M2 * v;
+    rhs.noalias() -= K * x;
+    M1.solve_into(rhs, v_next);
+    x += (0.5 * dt) * (v + v_next);
+    v.swap(v_next);
+    ++steps;
+  }
+};
+
+PmiSimulator::PmiSimulator(const FemModel& model, int contact_case, double dt)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.dt = dt > 0.0 ? dt : model.dt;
+  s.M = model.M;
+  s.K = model.K;
+  s.from_model = true;
+  s.chambers = model.p();
+  const Eigen::Index n = model.n();
+  if (s.M.rows() != n)
+    throw ModelError("PMI: M is " + std::to_string(s.M.rows()) + " x " +
+                     std::to_string(s.M.cols()) + " but the model has " + std::to_string(n) +
+                     " free dofs");
+  for (const ContactGroup& c : model.contacts) {
+    if (c.A_e.rows() != n || c.A_e.cols() != 3)
+      throw ModelError("PMI: contact '" + c.name + "' has a " + std::to_string(c.A_e.rows()) +
+                       " x " + std::to_string(c.A_e.cols()) + " load matrix, expected " +
+                       std::to_string(n) + " x 3");
+    s.contact_loads.push_back(c.A_e);
+  }
+  if (s.chambers > 0) {
+    if (model.B_p.rows() != n || model.B_p.cols() != s.chambers)
+      throw ModelError("PMI: B_p is " + std::to_string(model.B_p.rows()) + " x " +
+                       std::to_string(model.B_p.cols()) + ", expected " + std::to_string(n) +
+                       " x " + std::to_string(s.chambers));
+    s.B_p = model.B_p;
+  }
+  s.setup(model.C());
+  set_contact_case(contact_case);
+}
+
+PmiSimulator::PmiSimulator(const SparseMatrix& M, const SparseMatrix& C, const SparseMatrix& K,
+                           double dt)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->dt = dt;
+  impl_->M = M;
+  impl_->K = K;
+  impl_->setup(C);
+}
+
+PmiSimulator::~PmiSimulator() = default;
+PmiSimulator::PmiSimulator(PmiSimulator&&) noexcept = default;
+PmiSimulator& PmiSimulator::operator=(PmiSimulator&&) noexcept = default;
+
+void PmiSimulator::set_contact_case(int contact_case) {
+  Impl& s = *impl_;
+  const int count = static_cast<int>(s.contact_loads.size());
+  if (contact_case < -1 || contact_case >= count)
+    throw ModelError("PMI: contact case " + std::to_string(contact_case) +
+                     " does not exist (the model has " + std::to_string(count) +
+                     " contact cases; -1 = no contact)");
+  if (!s.from_model && contact_case != -1)
+    throw Error("PMI: a simulator built from bare matrices has no contact cases");
+  s.contact_case = contact_case;
+}
+
+int PmiSimulator::contact_case() const { return impl_->contact_case; }
+
+void PmiSimulator::step(const Eigen::Vector3d& f, const Eigen::VectorXd& p) {
+  Impl& s = *impl_;
+  if (p.size() != s.chambers)
+    throw Error("PMI: " + std::to_string(p.size()) + " pressures given, the model has " +
+                std::to_string(s.chambers) + " chambers");
+  // u_k = A_e f_k + B_p p_k (eq. 2.2), into preallocated storage.
+  if (s.contact_case >= 0)
+    s.u.noalias() = s.contact_loads[static_cast<std::size_t>(s.contact_case)] * f;
+  else
+    s.u.setZero();
+  if (s.chambers > 0) s.u.noalias() += s.B_p * p;
+  s.advance();
+}
+
+void PmiSimulator::step_load(const Eigen::VectorXd& u) {
+  Impl& s = *impl_;
+  if (u.size() != s.u.size())
+    throw Error("PMI: load vector has " + std::to_string(u.size()) + " entries, expected " +
+                std::to_string(s.u.size()));
+  if (&u != &s.u) s.u = u;
+  s.advance();
+}
+
+void PmiSimulator::reset() {
+  impl_->x.setZero();
+  impl_->v.setZero();
+  impl_->u.setZero();
+  impl_->steps = 0;
+}
+
+void PmiSimulator::set_state(const Eigen::VectorXd& x, const Eigen::VectorXd& v) {
+  const Eigen::Index n = impl_->x.size();
+  if (x.size() != n || v.size() != n)
+    throw Error("PMI: state of sizes " + std::to_string(x.size()) + ", " +
+                std::to_string(v.size()) + " given, expected " + std::to_string(n));
+  impl_->x = x;
+  impl_->v = v;
+}
+
+const Eigen::VectorXd& PmiSimulator::x() const { return impl_->x; }
+const Eigen::VectorXd& PmiSimulator::v() const { return impl_->v; }
+const Eigen::VectorXd& PmiSimulator::load() const { return impl_->u; }
+
+double PmiSimulator::energy() const {
+  const Impl& s = *impl_;
+  s.work.noalias() = s.M * s.v;
+  double e = 0.5 * s.v.dot(s.work);
+  s.work.noalias() = s.K * s.x;
+  e += 0.5 * s.x.dot(s.work);
+  return e;
+}
+
+long PmiSimulator::steps() const { return impl_->steps; }
+double PmiSimulator::time() const { return static_cast<double>(impl_->steps) * impl_->dt; }
+double PmiSimulator::dt() const { return impl_->dt; }
+int PmiSimulator::n() const { return static_cast<int>(impl_->x.size()); }
+
+}  // namespace proprio::codegen
