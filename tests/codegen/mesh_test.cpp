@@ -464,7 +464,14 @@ TEST(MeshTest, StlCurvedSurfaceTet10) {
   const double exact = M_PI * 25e-6 * 0.03;
   EXPECT_LT(total_volume(m), exact);
   EXPECT_GT(total_volume(m), exact * inscribed_fraction(0.005, 0.004));
-  for (int e = 0; e < m.element_count(); ++e) ASSERT_GT(element_min_jacobian(m, e), 0.0) << e;
+  for (int e = 0; e < m.element_count(); ++e) {
+    ASSERT_GT(element_min_jacobian(m, e), 0.0) << e;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        const Eigen::Vector3d mid = 0.5 * (m.nodes.col(m.elements(a, e)) + m.nodes.col(m.elements(b, e)));
+        ASSERT_LT((m.nodes.col(m.elements(tet10_edge_node(a, b), e)) - mid).norm(), 1e-12) << e;
+      }
+  }
   expect_closed_oriented(m);
 }
 
