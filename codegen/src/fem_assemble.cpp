@@ -30,6 +30,13 @@ void check_mesh(const Mesh& mesh) {
   if (mesh.element_count() == 0) throw ModelError("mesh: no element");
   if (mesh.elements.size() > 0 && (mesh.elements.minCoeff() < 0 || mesh.elements.maxCoeff() >= mesh.node_count()))
     throw ModelError("mesh: an element refers to a node index outside [0, " + std::to_string(mesh.node_count()) + ")");
+  const int face_nodes = mesh.element == ElementType::tet4 ? 3 : 6;
+  if (mesh.boundary.cols() > 0 && mesh.boundary.rows() != face_nodes)
+    throw ModelError("mesh: boundary faces have " + std::to_string(mesh.boundary.rows()) + " nodes but " +
+                     (face_nodes == 3 ? "tet4 needs tri3 (3)" : "tet10 needs tri6 (6)"));
+  if (mesh.boundary.size() > 0 && (mesh.boundary.minCoeff() < 0 || mesh.boundary.maxCoeff() >= mesh.node_count()))
+    throw ModelError("mesh: a boundary face refers to a node index outside [0, " + std::to_string(mesh.node_count()) +
+                     ")");
 }
 
 /// Sparsity pattern of the assembled matrices on the free dofs: column j holds the free dofs of
@@ -45,6 +52,9 @@ SparseMatrix pattern(const Mesh& mesh, const std::vector<int>& free_of_global, i
   std::vector<int> outer(static_cast<std::size_t>(n) + 1, 0), inner;
   for (int node = 0; node < nodes; ++node) {
     auto& list = adjacent[static_cast<std::size_t>(node)];
+    if (list.empty() && free_of_global[static_cast<std::size_t>(3 * node)] >= 0)
+      throw ModelError("mesh: node " + std::to_string(node) +
+                       " belongs to no element, so nothing holds it and K would be singular");
     std::sort(list.begin(), list.end());
     list.erase(std::unique(list.begin(), list.end()), list.end());
     for (int c = 0; c < 3; ++c) {

@@ -437,6 +437,32 @@ TEST(FemBadInput, ContactRegionSelectingNothingNamesTheContact) {
   EXPECT_NE(msg.find("contact 'nowhere'"), std::string::npos) << msg;
 }
 
+TEST(FemBadInput, ContactOnlyOnClampedNodesAndBrokenMeshes) {
+  const Mesh mesh = box_mesh(kBox, Vector3i(1, 1, 2), ElementType::tet4);
+  RobotSpec r = robot(silicone());
+  r.contacts.push_back({"base", plane(Vector3d::Zero(), Vector3d::UnitZ())});
+  std::string msg = model_error(r, mesh);
+  EXPECT_NE(msg.find("contact 'base'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("clamped"), std::string::npos) << msg;
+
+  Mesh orphan = mesh;  // a node no element uses
+  orphan.nodes.conservativeResize(3, orphan.nodes.cols() + 1);
+  orphan.nodes.col(orphan.nodes.cols() - 1) = Vector3d(1, 1, 1);
+  msg = model_error(robot(silicone()), orphan);
+  EXPECT_NE(msg.find("belongs to no element"), std::string::npos) << msg;
+
+  Mesh mixed = mesh;  // tet4 elements with tri6 faces
+  mixed.boundary.conservativeResize(6, Eigen::NoChange);
+  mixed.boundary.bottomRows(3).setZero();
+  msg = model_error(robot(silicone()), mixed);
+  EXPECT_NE(msg.find("tri3"), std::string::npos) << msg;
+
+  Mesh inverted = mesh;
+  std::swap(inverted.elements(1, 0), inverted.elements(2, 0));
+  msg = model_error(robot(silicone()), inverted);
+  EXPECT_NE(msg.find("element 0"), std::string::npos) << msg;
+}
+
 TEST(FemBadInput, UnknownNamesAndBadMaterial) {
   const Mesh mesh = box_mesh(kBox, Vector3i(1, 1, 2), ElementType::tet4);
   RobotSpec r = robot(silicone());
