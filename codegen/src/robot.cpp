@@ -51,8 +51,12 @@ class Ctx {
   /// Reject any key not in `allowed`: a typo must not be silently ignored.
   void only_keys(std::initializer_list<const char*> allowed) const {
     expect_map();
+    std::set<std::string> seen;
     for (const auto& kv : node_) {
       const auto key = kv.first.as<std::string>();
+      // yaml-cpp keeps both entries of a repeated key and lookups see only the first: refuse it.
+      if (!seen.insert(key).second)
+        Ctx(kv.first, path_, file_).fail("duplicate key '" + key + "' " + (path_.empty() ? "at top level" : "in '" + path_ + "'"));
       if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
         std::string list;
         for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;

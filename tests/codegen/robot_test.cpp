@@ -179,6 +179,13 @@ TEST(RobotTest, UnknownKeyNamesKeyAndPath) {
   EXPECT_NE(region.find("unknown key 'pont' in 'fixed[0].plane'"), std::string::npos) << region;
 }
 
+TEST(RobotTest, DuplicateKey) {
+  const std::string top = error_of(kMinimal + "name: other\n");
+  EXPECT_NE(top.find("duplicate key 'name' at top level"), std::string::npos) << top;
+  const std::string nested = error_of(with("density: 1070", "density: 1070, density: 1"));
+  EXPECT_NE(nested.find("duplicate key 'density' in 'material'"), std::string::npos) << nested;
+}
+
 TEST(RobotTest, UnknownKeyInFileNamesFile) {
   try {
     load_robot(std::string(PROPRIO_TEST_DATA_DIR) + "/bad_unknown_key.yaml");
