@@ -74,6 +74,23 @@ void set_size(double size) {
   gmsh::option::setNumber("Mesh.MeshSizeMin", 0.1 * size);
 }
 
+/// Refuse a size that would take gmsh minutes and gigabytes (a typo like 0.0004 for 0.004): the
+/// body's bounding box filled with regular tets of edge `size` (volume size^3 / (6 sqrt 2)) is an
+/// upper estimate of the element count.
+void check_element_budget(double size, const std::string& what) {
+  constexpr double kMaxElements = 3e6;
+  double x0, y0, z0, x1, y1, z1;
+  gmsh::model::getBoundingBox(-1, -1, x0, y0, z0, x1, y1, z1);
+  const double estimate = (x1 - x0) * (y1 - y0) * (z1 - z0) / (size * size * size / (6.0 * std::sqrt(2.0)));
+  if (estimate > kMaxElements) {
+    std::ostringstream os;
+    os.precision(3);
+    os << what << ": mesh.size = " << size << " m would give up to about " << estimate
+       << " tetrahedra (limit " << kMaxElements << "); use a larger size";
+    throw MeshError(os.str());
+  }
+}
+
 void generate(const RobotSpec& robot) {
   gmsh::model::mesh::generate(3);
   if (robot.mesh.element == ElementType::tet10) {
@@ -387,6 +404,7 @@ Mesh make_mesh(const RobotSpec& robot) {
         // The file's own mesh; raise or lower its order to the requested element.
         gmsh::model::mesh::setOrder(robot.mesh.element == ElementType::tet10 ? 2 : 1);
       } else {
+        check_element_budget(robot.mesh.size, what);
         set_size(robot.mesh.size);
         generate(robot);
       }

@@ -553,6 +553,16 @@ TEST(MeshTest, ExampleMeshesHaveThesisSize) {
   }
 }
 
+TEST(MeshTest, SizeFarTooSmallIsRefused) {
+  // 0.15 m bar at 0.1 mm: billions of elements. Refused up front, not after minutes of gmsh.
+  try {
+    make_mesh(cylinder(0.15, 0.005, 1e-4, ElementType::tet10));
+    FAIL() << "no error";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("use a larger size"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MeshTest, EmptySelectionNamesWhat) {
   const Mesh m = make_mesh(box({0.01, 0.01, 0.01}, 0.005, ElementType::tet4));
   Region plane;
