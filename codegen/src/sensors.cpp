@@ -106,6 +106,35 @@ SparseMatrix measurement_matrix(const FemModel& model, const std::vector<ImuPlat
   return H;
 }
 
+Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate) {
+  // theta x p = -[p]_x theta: the rigid map A (6 x 3); P = A (A^T A)^{-1} A^T. The plate's three
+  // nodes are non-collinear, so A has full column rank.
+  auto skew = [](const Eigen::Vector3d& v) {
+    Eigen::Matrix3d S;
+    S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+    return S;
+  };
+  Eigen::Matrix<double, 6, 3> A;
+  A.topRows<3>() = -skew(plate.p_ij);
+  A.bottomRows<3>() = -skew(plate.p_jk);
+  const Eigen::Matrix3d G = A.transpose() * A;
+  return A * G.ldlt().solve(A.transpose());
+}
+
+SparseMatrix imu_measurement_matrix(const FemModel& model, const std::vector<ImuPlate>& plates) {
+  const SparseMatrix H = measurement_matrix(model, plates);
+  std::vector<Eigen::Triplet<double>> t;
+  for (std::size_t m = 0; m < plates.size(); ++m) {
+    const Eigen::Matrix<double, 6, 6> P = rigid_projector(plates[m]);
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+        if (P(i, j) != 0.0) t.emplace_back(static_cast<int>(6 * m) + i, static_cast<int>(6 * m) + j, P(i, j));
+  }
+  SparseMatrix Pi(H.rows(), H.rows());
+  Pi.setFromTriplets(t.begin(), t.end());
+  return Pi * H;
+}
+
 RotationVisibility rotation_visibility(const Eigen::Vector3d& gravity_direction) {
   if (!(gravity_direction.norm() > 0)) throw Error("gravity direction must be a non-zero vector");
   const Eigen::Vector3d g = gravity_direction.normalized();
@@ -224,7 +253,7 @@ std::vector<Eigen::Vector3d> surface_candidates(const FemModel& model, int max_c
 
 double placement_sigma_min(const FemModel& model, const PlacementCase& c, const std::vector<ImuPlate>& plates,
                            bool with_rates) {
-  const Eigen::MatrixXd hu1 = measurement_matrix(model, plates) * c.U1;
+  const Eigen::MatrixXd hu1 = imu_measurement_matrix(model, plates) * c.U1;
   return score(observability_gramian(c.A1, hu1, with_rates)).sigma_min;
 }
 
@@ -249,7 +278,7 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
       continue;
     }
     if (!seen.insert(plate.nodes).second) continue;  // same plate as an earlier candidate
-    const SparseMatrix H = measurement_matrix(model, {plate});
+    const SparseMatrix H = imu_measurement_matrix(model, {plate});
     std::vector<Eigen::MatrixXd> per_case;
     for (const auto& k : cases) per_case.push_back(observability_gramian(k.A1, H * k.U1, with_rates));
     grams.push_back(std::move(per_case));

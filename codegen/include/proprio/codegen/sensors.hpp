@@ -30,6 +30,17 @@ ImuPlate make_plate(const FemModel& model, const std::string& name, const Eigen:
 /// dofs contribute nothing). Relative velocities use the same H.
 SparseMatrix measurement_matrix(const FemModel& model, const std::vector<ImuPlate>& plates);
 
+/// Projector (6 x 6) onto what an IMU can measure of its plate: the relative displacements of a
+/// rigid rotation theta, [theta x p_ij; theta x p_jk], a 3-dimensional subspace. The FEM lets a
+/// plate strain as well; an IMU cannot see that, so one IMU carries at most 3 independent
+/// displacement measurements (and 3 rates), whatever the rank of its 6 raw rows.
+Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate);
+
+/// The measurement matrix the estimators use: blkdiag(rigid_projector(plate_i)) H. Synthetic
+/// measurements (R(t) - I)[p_ij; p_jk] lie in this range already; observability and placement
+/// are judged on it, so a single IMU can never look like more than a 3-axis rotation sensor.
+SparseMatrix imu_measurement_matrix(const FemModel& model, const std::vector<ImuPlate>& plates);
+
 /// Which rotations an IMU's orientation estimate sees. The accelerometer measures tilt only:
 /// rotation about the gravity direction is invisible to it and comes from gyro integration
 /// alone (drifts). Returned as unit axes in the world frame.
@@ -57,7 +68,7 @@ struct ObservabilityReport {
   std::string describe() const;
 };
 
-/// `hu1` = H U_1 (6m x r); `A1` (2r x 2r) and `Af` (2r x q) from the reduced PMI model (§4).
+/// `hu1` = H U_1 (6m x r; use imu_measurement_matrix for H); `A1` (2r x 2r) and `Af` (2r x q) from the reduced PMI model (§4).
 /// `relative_tolerance` is on singular values relative to the largest.
 ObservabilityReport analyze_observability(const Eigen::MatrixXd& hu1, const Eigen::MatrixXd& A1,
                                           const Eigen::MatrixXd& Af, bool with_rates = true,
