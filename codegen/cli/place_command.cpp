@@ -1,0 +1,99 @@
+// proprio place ROBOT.yaml --count M [--candidates surface|FILE] [--case NAME] [--json]
+// IMU placement (MATH.md §7): M sites maximizing the smallest singular value of the observability
+// gramian of (A1, H U_1), worst case over the chosen contact cases (default: all).
+#include <fstream>
+#include <sstream>
+#include <iostream>
+
+#include "cli.hpp"
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/reduce.hpp"
+#include "proprio/codegen/sensors.hpp"
+
+namespace proprio::cli {
+namespace {
+
+// A candidates file: one site "x y z" (or "x,y,z") per line, '#' starts a comment.
+std::vector<Eigen::Vector3d> read_candidates(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw codegen::Error("--candidates: cannot read '" + file + "'");
+  std::vector<Eigen::Vector3d> sites;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    line = line.substr(0, line.find('#'));
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    std::istringstream s(line);
+    Eigen::Vector3d p;
+    std::string rest;
+    if (!(s >> p.x())) continue;  // blank line
+    if (!(s >> p.y() >> p.z()) || (s >> rest))
+      throw codegen::Error(file + ":" + std::to_string(number) + ": expected three numbers x y z");
+    sites.push_back(p);
+  }
+  if (sites.empty()) throw codegen::Error("--candidates: '" + file + "' lists no site");
+  return sites;
+}
+
+nlohmann::json sites_json(const std::vector<Eigen::Vector3d>& sites) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& s : sites) j.push_back(to_json(s));
+  return j;
+}
+
+}  // namespace
+
+void add_place_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("place", "Choose IMU sites that maximize observability (MATH.md §7)");
+  auto robot_file = std::make_shared<std::string>();
+  auto count = std::make_shared<int>(2);
+  auto candidates = std::make_shared<std::string>("surface");
+  auto max_candidates = std::make_shared<int>(120);
+  auto cases = std::make_shared<std::vector<std::string>>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  cmd->add_option("--count", *count, "number of IMUs")->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--candidates", *candidates, "'surface' (sampled surface nodes) or a file of x y z lines");
+  cmd->add_option("--max-candidates", *max_candidates, "surface candidates to sample")->check(CLI::PositiveNumber);
+  cmd->add_option("--case", *cases, "contact case to place for (repeatable; default: all)");
+  cmd->add_flag("--json", *json, "print JSON");
+  cmd->callback([=] {
+    codegen::RobotSpec robot;
+    const codegen::FemModel model = load_model(*robot_file, &robot);
+    codegen::RobotReductionOptions options = codegen::robot_reduction_options(robot);
+    options.cases = *cases;
+    options.compute_errors = false;
+    progress("reducing " + robot.name);
+    const codegen::ReductionResult reduced = codegen::reduce_robot(model, options);
+    std::vector<codegen::PlacementCase> placement_cases;
+    for (const auto& m : reduced.models) placement_cases.push_back({m.U1, codegen::discretize(m).A1});
+    const auto sites = *candidates == "surface" ? codegen::surface_candidates(model, *max_candidates)
+                                                : read_candidates(*candidates);
+    progress("placing " + std::to_string(*count) + " IMUs among " + std::to_string(sites.size()) + " candidates");
+    const codegen::Placement placed = codegen::place_imus(model, placement_cases, *count, sites);
+    progress("");
+    nlohmann::json alternatives = nlohmann::json::array();
+    for (const auto& [alt, sigma] : placed.alternatives)
+      alternatives.push_back({{"sites", sites_json(alt)}, {"sigma_min", sigma}});
+    nlohmann::json observability = nlohmann::json::array();
+    for (std::size_t k = 0; k < reduced.models.size(); ++k) {
+      const auto& m = reduced.models[k];
+      const auto d = codegen::discretize(m);
+      const auto rep = codegen::analyze_observability(codegen::imu_measurement_matrix(model, placed.plates) * m.U1, d.A1, d.Af);
+      observability.push_back({{"case", m.name}, {"r", m.r}, {"hu1_rank", rep.hu1_rank},
+                               {"observable", rep.observable()}, {"summary", rep.describe()}});
+    }
+    const nlohmann::json out = {{"robot", robot.name}, {"sites", sites_json(placed.sites)},
+                                {"sigma_min", placed.sigma_min}, {"alternatives", alternatives},
+                                {"candidates", sites.size()}, {"observability", observability}};
+    if (*json) {
+      std::cout << out.dump(2) << "\n";
+      return;
+    }
+    std::cout << robot.name << ": " << *count << " IMUs, sigma_min " << placed.sigma_min << "\n";
+    for (const auto& s : placed.sites) std::cout << "  at " << s.transpose() << "\n";
+    for (const auto& o : observability) std::cout << "  " << o["case"].get<std::string>() << ": " << o["summary"].get<std::string>() << "\n";
+  });
+}
+
+}  // namespace proprio::cli

@@ -1,0 +1,54 @@
+// proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--json]: full-order PMI ground truth
+// under random band-limited contact forces and chamber pressures (algorithm: simulate.hpp,
+// RandomInputOptions; files: docs/simulate-output.md).
+#include <iostream>
+
+#include "cli.hpp"
+#include "proprio/codegen/simulate.hpp"
+
+namespace proprio::cli {
+
+void add_simulate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("simulate", "Full-order PMI simulation under random band-limited inputs");
+  auto robot_file = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto req = std::make_shared<codegen::SimulateRequest>();
+  auto moving = std::make_shared<double>(0.0);
+  auto json = std::make_shared<bool>(false);
+  req->inputs.duration = 1.0;
+  cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  cmd->add_option("--duration", req->inputs.duration, "simulated time (s)")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", req->inputs.seed, "random seed (same seed, same inputs)");
+  cmd->add_option("--out", *out, "output folder")->required();
+  cmd->add_option("--force-rms", req->inputs.force_rms, "RMS of each force component (N); 0 = automatic");
+  cmd->add_option("--force-cutoff", req->inputs.force_cutoff_hz, "force band limit (Hz)");
+  cmd->add_option("--pressure-max", req->inputs.pressure_max, "chamber pressures lie in [0, this] (Pa)");
+  cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)");
+  cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)");
+  cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)");
+  cmd->add_flag("--json", *json, "print JSON");
+  cmd->callback([=] {
+    codegen::RobotSpec robot;
+    const codegen::FemModel model = load_model(*robot_file, &robot);
+    req->inputs.switch_period = *moving;
+    progress("simulating " + robot.name);
+    const codegen::SimulateSummary s = codegen::simulate_to_directory(robot, model, *req, *out);
+    progress("");
+    nlohmann::json files = nlohmann::json::array();
+    for (const auto& f : s.files) files.push_back(f.string());
+    const nlohmann::json j = {{"robot", robot.name}, {"dir", s.dir.string()}, {"n", s.n}, {"steps", s.steps},
+                              {"dt", s.dt}, {"force_rms_n", s.force_rms},
+                              {"max_probe_displacement_m", s.max_probe_displacement},
+                              {"final_energy_j", s.final_energy}, {"setup_time_s", s.setup_time_s},
+                              {"wall_time_s", s.wall_time_s}, {"step_time_us", s.step_time_us}, {"files", files}};
+    if (*json) {
+      std::cout << j.dump(2) << "\n";
+      return;
+    }
+    std::cout << robot.name << ": " << s.steps << " PMI steps of " << s.dt << " s on " << s.n << " dof, "
+              << s.step_time_us << " us/step; force RMS " << s.force_rms << " N, largest probe displacement "
+              << s.max_probe_displacement << " m; " << s.files.size() << " files in " << s.dir.string() << "\n";
+  });
+}
+
+}  // namespace proprio::cli

@@ -1,0 +1,208 @@
+#include "proprio/codegen/sensors.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <random>
+
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/reduce.hpp"
+
+namespace {
+
+using namespace proprio::codegen;
+
+// A coarse clamped cantilever, 0.01 x 0.01 x 0.1 m, with a tip contact case.
+const FemModel& bar() {
+  static const FemModel model = [] {
+    const RobotSpec robot = parse_robot(R"(name: sensor_bar
+geometry: {kind: box, size: [0.01, 0.01, 0.1]}
+mesh: {element: tet10, size: 0.005}
+material: {youngs_modulus: 1.0e6, poisson_ratio: 0.3, density: 1000, rayleigh: {mass: 2.0, stiffness: 0.001}}
+fixed: [{plane: {point: [0, 0, 0], normal: [0, 0, 1]}}]
+contacts: [{name: tip, region: {plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}}}]
+)");
+    return assemble(robot, make_mesh(robot));
+  }();
+  return model;
+}
+
+const ReducedModel& bar_reduced() {
+  static const ReducedModel reduced = [] {
+    RobotReductionOptions options;
+    options.reduction.max_order = 6;
+    options.reduction.energy = 1.0;
+    options.compute_errors = false;
+    return reduce_robot(bar(), options).models.at(0);
+  }();
+  return reduced;
+}
+
+TEST(ImuPlate, ThreeNonCollinearUnclampedSurfaceNodesNearTheSite) {
+  const Eigen::Vector3d site(0.005, 0.01, 0.05);
+  const ImuPlate plate = make_plate(bar(), "imu", site);
+  EXPECT_LT(plate.nodes[0], plate.nodes[1]);
+  EXPECT_LT(plate.nodes[1], plate.nodes[2]);
+  const auto& X = bar().mesh.nodes;
+  for (int n : plate.nodes) {
+    EXPECT_GE(bar().free_of_global[3 * n], 0) << "plate node is clamped";
+    EXPECT_LT((X.col(n) - site).norm(), 0.006) << "plate node far from the site";
+  }
+  EXPECT_GT(plate.p_ij.cross(plate.p_jk).norm(), 0.1 * plate.p_ij.norm() * plate.p_jk.norm());
+  EXPECT_EQ(plate.p_ij, X.col(plate.nodes[0]) - X.col(plate.nodes[1]));
+  EXPECT_GT(plate.size(), 0.0);
+}
+
+TEST(ImuPlate, ASiteNextToTheClampIgnoresClampedNodes) {
+  const ImuPlate plate = make_plate(bar(), "imu", Eigen::Vector3d(0.005, 0.01, 0.0));
+  for (int n : plate.nodes) EXPECT_GE(bar().free_of_global[3 * n], 0);
+}
+
+// A rigid rotation of the whole bar about its clamp: H u = (R - I)[p_ij; p_jk] exactly (eq. 4.2-4.3).
+TEST(MeasurementMatrix, RigidRotationGivesRotatedRelativeVectors) {
+  const FemModel& m = bar();
+  const std::vector<ImuPlate> plates = {make_plate(m, "a", {0.005, 0.01, 0.05}), make_plate(m, "b", {0.0, 0.005, 0.1})};
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
+  Eigen::VectorXd u(m.n());
+  for (int i = 0; i < m.n(); ++i) {
+    const int g = m.global_of_free[i];
+    u(i) = ((R - Eigen::Matrix3d::Identity()) * m.mesh.nodes.col(g / 3))(g % 3);
+  }
+  const SparseMatrix H = measurement_matrix(m, plates);
+  ASSERT_EQ(H.rows(), 12);
+  ASSERT_EQ(H.cols(), m.n());
+  const Eigen::VectorXd y = H * u;
+  for (std::size_t k = 0; k < plates.size(); ++k) {
+    EXPECT_LT((y.segment<3>(6 * k) - (R - Eigen::Matrix3d::Identity()) * plates[k].p_ij).norm(), 1e-15);
+    EXPECT_LT((y.segment<3>(6 * k + 3) - (R - Eigen::Matrix3d::Identity()) * plates[k].p_jk).norm(), 1e-15);
+  }
+  // Small rotations lie in the rigid range: the projected H changes them only to second order.
+  const Eigen::VectorXd yp = imu_measurement_matrix(m, plates) * u;
+  EXPECT_LT((yp - y).norm(), 0.05 * y.norm());
+}
+
+TEST(MeasurementMatrix, RigidProjectorIsARank3OrthogonalProjector) {
+  const ImuPlate plate = make_plate(bar(), "a", {0.005, 0.01, 0.05});
+  const Eigen::Matrix<double, 6, 6> P = rigid_projector(plate);
+  EXPECT_LT((P * P - P).norm(), 1e-12);
+  EXPECT_LT((P - P.transpose()).norm(), 1e-12);
+  EXPECT_NEAR(P.trace(), 3.0, 1e-12);
+  // theta x p is kept; a stretch of the plate (p_ij -> 1.1 p_ij) is removed along its own direction.
+  const Eigen::Vector3d theta(0.1, -0.2, 0.3);
+  Eigen::Matrix<double, 6, 1> rot;
+  rot << theta.cross(plate.p_ij), theta.cross(plate.p_jk);
+  EXPECT_LT((P * rot - rot).norm(), 1e-12 * rot.norm());
+  Eigen::Matrix<double, 6, 1> stretch;
+  stretch << plate.p_ij, Eigen::Vector3d::Zero();
+  EXPECT_LT(stretch.dot(P * stretch), 1e-9 * stretch.squaredNorm());
+}
+
+TEST(Observability, OneImuCannotObserveSixModesTwoCan) {
+  const FemModel& m = bar();
+  const ReducedModel& red = bar_reduced();
+  ASSERT_EQ(red.r, 6);
+  const auto d = discretize(red);
+  const auto one = analyze_observability(imu_measurement_matrix(m, {make_plate(m, "a", {0.005, 0.01, 0.1})}) * red.U1,
+                                         d.A1, d.Af);
+  EXPECT_FALSE(one.observable()) << one.describe();
+  EXPECT_LE(one.hu1_rank, 3);
+  EXPECT_NE(one.describe().find("not observable"), std::string::npos);
+  const auto two = analyze_observability(
+      imu_measurement_matrix(m, {make_plate(m, "a", {0.005, 0.01, 0.05}), make_plate(m, "b", {0.0, 0.005, 0.1})}) *
+          red.U1,
+      d.A1, d.Af);
+  EXPECT_TRUE(two.observable()) << two.describe();
+  EXPECT_EQ(two.augmented_dim, 2 * 6 + 3);
+  EXPECT_EQ(two.observable_force_basis.cols() + two.unobservable_force_directions.cols(), 3);
+}
+
+TEST(Observability, ForceDirectionsInTheNullSpaceOfAfAreReported) {
+  // r = 1: the force's z component does not enter (Af's third column is zero).
+  Eigen::MatrixXd hu1(6, 1);
+  hu1 << 1, 0, 0, 0, 0, 0;
+  Eigen::MatrixXd A1(2, 2);
+  A1 << 0.9, -0.1, 0.05, 0.99;
+  Eigen::MatrixXd Af(2, 3);
+  Af << 0.1, 0.2, 0.0, 0.05, 0.1, 0.0;
+  const auto rep = analyze_observability(hu1, A1, Af);
+  EXPECT_TRUE(rep.observable());
+  ASSERT_EQ(rep.unobservable_force_directions.cols(), 2);  // rank(Af) = 1
+  EXPECT_EQ(rep.observable_force_basis.cols(), 1);
+  // z is unobservable: it lies in the span of the unobservable directions.
+  const Eigen::MatrixXd& N = rep.unobservable_force_directions;
+  EXPECT_NEAR((N * N.transpose() * Eigen::Vector3d::UnitZ()).norm(), 1.0, 1e-12);
+  // The observable direction is Af's row space: (1, 2, 0) / sqrt 5.
+  EXPECT_NEAR(std::abs(rep.observable_force_basis.col(0).dot(Eigen::Vector3d(1, 2, 0).normalized())), 1.0, 1e-12);
+  EXPECT_LT(rep.augmented_rank, rep.augmented_dim);
+}
+
+TEST(Observability, GramianMatchesTheSeriesAndRejectsAnUnstableModel) {
+  Eigen::MatrixXd A1(2, 2);
+  A1 << 0.95, 0.1, -0.1, 0.9;
+  Eigen::MatrixXd hu1(6, 1);
+  hu1 << 1, 2, 0, 0, 1, 0;
+  const Eigen::MatrixXd W = observability_gramian(A1, hu1, true);
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(12, 2);
+  C.block(0, 0, 6, 1) = hu1;
+  C.block(6, 1, 6, 1) = hu1;
+  Eigen::MatrixXd series = Eigen::MatrixXd::Zero(2, 2), Ak = Eigen::MatrixXd::Identity(2, 2);
+  for (int k = 0; k < 5000; ++k) {
+    series += Ak.transpose() * C.transpose() * C * Ak;
+    Ak = A1 * Ak;
+  }
+  EXPECT_LT((W - series).norm(), 1e-10 * series.norm());
+  Eigen::MatrixXd unstable = A1;
+  unstable(0, 0) = 1.2;
+  EXPECT_THROW(observability_gramian(unstable, hu1, true), Error);
+}
+
+TEST(Placement, BeatsRandomPlacementsAndIsObservable) {
+  const FemModel& m = bar();
+  const ReducedModel& red = bar_reduced();
+  const auto d = discretize(red);
+  const std::vector<PlacementCase> cases = {{red.U1, d.A1}};
+  const auto candidates = surface_candidates(m, 60);
+  ASSERT_EQ(candidates.size(), 60u);
+  const Placement placed = place_imus(m, cases, 2, candidates);
+  ASSERT_EQ(placed.plates.size(), 2u);
+  EXPECT_GT(placed.sigma_min, 0.0);
+  EXPECT_NEAR(placement_sigma_min(m, cases[0], placed.plates), placed.sigma_min, 1e-9 * placed.sigma_min);
+  const auto rep = analyze_observability(imu_measurement_matrix(m, placed.plates) * red.U1, d.A1, d.Af);
+  EXPECT_TRUE(rep.observable()) << rep.describe();
+  // With 60 candidates there are 1770 pairs, so the search was exhaustive: no random pair beats it.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<std::size_t> pick(0, candidates.size() - 1);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::size_t a = pick(rng), b = pick(rng);
+    if (a == b) continue;
+    std::vector<ImuPlate> random = {make_plate(m, "a", candidates[a]), make_plate(m, "b", candidates[b])};
+    if (random[0].nodes == random[1].nodes) continue;
+    EXPECT_LE(placement_sigma_min(m, cases[0], random), placed.sigma_min * (1 + 1e-9));
+  }
+  ASSERT_FALSE(placed.alternatives.empty());
+  EXPECT_LE(placed.alternatives.front().second, placed.sigma_min);
+}
+
+TEST(Placement, BadRequestsAreClearErrors) {
+  const ReducedModel& red = bar_reduced();
+  const std::vector<PlacementCase> cases = {{red.U1, discretize(red).A1}};
+  EXPECT_THROW(place_imus(bar(), cases, 0, surface_candidates(bar(), 10)), Error);
+  EXPECT_THROW(place_imus(bar(), cases, 3, {Eigen::Vector3d(0.005, 0.01, 0.05)}), Error);
+  EXPECT_THROW(place_imus(bar(), {}, 1, surface_candidates(bar(), 10)), Error);
+}
+
+TEST(RotationVisibility, GravityAxisIsUnseen) {
+  const auto v = rotation_visibility(Eigen::Vector3d(0, 0, -9.81));
+  EXPECT_NEAR(std::abs(v.unseen_by_accelerometer.z()), 1.0, 1e-15);
+  ASSERT_EQ(v.seen_by_accelerometer.size(), 2u);
+  for (const auto& a : v.seen_by_accelerometer) {
+    EXPECT_NEAR(a.norm(), 1.0, 1e-15);
+    EXPECT_NEAR(a.dot(v.unseen_by_accelerometer), 0.0, 1e-15);
+  }
+  EXPECT_NEAR(v.seen_by_accelerometer[0].dot(v.seen_by_accelerometer[1]), 0.0, 1e-15);
+  EXPECT_THROW(rotation_visibility(Eigen::Vector3d::Zero()), Error);
+}
+
+}  // namespace
