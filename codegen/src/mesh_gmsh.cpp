@@ -381,7 +381,7 @@ Mesh make_mesh(const RobotSpec& robot) {
   if (g.kind != Geometry::Kind::msh && !(robot.mesh.size > 0.0))
     throw MeshError(what + ": mesh.size must be > 0");
   Mesh mesh;
-  {
+  try {
     GmshSession session(robot.name.empty() ? "robot" : robot.name);
     try {
       namespace occ = gmsh::model::occ;
@@ -410,8 +410,19 @@ Mesh make_mesh(const RobotSpec& robot) {
       }
       mesh = extract(robot.mesh.element, what);
     } catch (const std::string& e) {
+      // gmsh's API reports errors by throwing its message; read it while gmsh still runs.
       throw MeshError(what + ": gmsh failed: " + gmsh_message(e));
     }
+  } catch (const Error&) {
+    throw;
+  } catch (const std::string& e) {  // from gmsh's initialisation
+    throw MeshError(what + ": gmsh failed: " + e);
+  } catch (const std::bad_alloc&) {
+    throw MeshError(what + ": out of memory while meshing (mesh.size " + std::to_string(robot.mesh.size) + " m)");
+  } catch (const std::exception& e) {
+    throw MeshError(what + ": meshing failed: " + e.what());
+  } catch (...) {
+    throw MeshError(what + ": gmsh failed with an unknown error");
   }
   validate_mesh(mesh);
   return mesh;
