@@ -16,6 +16,6 @@ sensors:
   imus:
     - {name: imu0, at: [0, 0.005, 0.05]}
     - {name: imu1, at: [0, 0.005, 0.10]}
-    - {name: imu2, at: [0, 0.005, 0.15]}
+    - {name: imu2, at: [0, 0.005, 0.14]}    # near the tip, on the lateral surface
 simulation: {dt: 0.001}
 reduction: {energy: 0.999, max_order: 20, output: positions}

@@ -29,7 +29,7 @@ actuation:
   - {name: chamber1, surface: {group: chamber_1}}
 sensors:
   imus:
-    - {name: imu0, at: [0.008, 0.0, 0.04]}
-    - {name: imu1, at: [0.008, 0.0, 0.08]}
+    - {name: imu0, at: [0.008, 0.0, 0.04]}    # underside of the base layer, mid-length
+    - {name: imu1, at: [0.008, 0.0, 0.075]}   # on the base layer, near the tip
 simulation: {dt: 0.001}
 reduction: {energy: 0.999, max_order: 20, output: positions}
