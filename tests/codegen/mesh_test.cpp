@@ -512,6 +512,13 @@ TEST(MeshTest, MshImportWithGroups) {
     EXPECT_NE(std::string(e.what()).find("no tetrahedra"), std::string::npos) << e.what();
   }
   EXPECT_THROW(make_mesh(from_file(Geometry::Kind::msh, "not_an_stl.stl", ElementType::tet4, 0.0)), MeshError);
+  try {
+    make_mesh(from_file(Geometry::Kind::msh, "truncated.msh", ElementType::tet4, 0.0));
+    FAIL() << "no error";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read mesh file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated.msh"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MeshTest, MshImportOrientsElementsPositively) {
