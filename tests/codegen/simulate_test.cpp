@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,11 +13,38 @@
 #include <unsupported/Eigen/FFT>
 
 #include "proprio/codegen/error.hpp"
+#include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/robot.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "sim_test_models.hpp"
 
 namespace pc = proprio::codegen;
 using pc::SparseMatrix;
+
+// Counting allocator for Pmi.StepDoesNotAllocate: on glibc, an executable that defines malloc,
+// calloc and realloc interposes them for every library it loads (Eigen, libstdc++'s operator
+// new, CHOLMOD), so every heap allocation during a step is seen.
+#ifdef __GLIBC__
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+extern "C" void* malloc(std::size_t size) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+extern "C" void* calloc(std::size_t count, std::size_t size) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, size);
+}
+extern "C" void* realloc(void* pointer, std::size_t size) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(pointer, size);
+}
+#endif
 
 namespace {
 
@@ -174,6 +202,35 @@ TEST(Pmi, MatchesIndependentDenseMidpointImplementation) {
   }
   EXPECT_LT(worst, 1e-12 * scale);
   EXPECT_GT(scale, 0.0);
+}
+
+TEST(Pmi, StepDoesNotAllocate) {
+#ifndef __GLIBC__
+  GTEST_SKIP() << "allocation counting needs glibc's malloc interposition";
+#else
+  const pc::FemModel model = pc::test::spring_model(pc::test::cube_mesh(true), 100.0, 0.01, 1.0, 1e-4);
+  pc::PmiSimulator sim(model, 0);
+  const Eigen::Vector3d f(0.1, 0.2, 0.3);
+  const Eigen::VectorXd p = Eigen::VectorXd::Constant(1, 500.0);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(model.n(), 1e-3);
+  sim.step(f, p);  // the first solve allocates CHOLMOD's reused workspace
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 100; ++k) sim.step(f, p);
+  for (int k = 0; k < 100; ++k) sim.step_load(u);
+  sim.set_contact_case(1);
+  for (int k = 0; k < 100; ++k) sim.step(f, p);
+  const double e = sim.energy();
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_GT(e, 0.0);
+  // The counter works: a heap vector is seen.
+  g_counting = true;
+  const Eigen::VectorXd copy = sim.x() + sim.v();
+  g_counting = false;
+  EXPECT_GT(g_allocations.load(), 0);
+  EXPECT_EQ(copy.size(), model.n());
+#endif
 }
 
 TEST(Pmi, RejectsBadInput) {
@@ -466,4 +523,52 @@ TEST(Scenario, AutomaticForceAmplitudeGivesTheTargetStaticDisplacement) {
   EXPECT_NEAR(worst, 0.02 * std::sqrt(3.0), 1e-12);
   EXPECT_EQ(pc::auto_force_rms(model, {-1}, 0.02), 0.0);
   EXPECT_THROW(pc::auto_force_rms(model, {5}, 0.02), pc::ModelError);
+}
+
+TEST(SimulateToDirectory, BoxRobotEndToEnd) {
+  // The whole path `proprio simulate` takes: robot file -> gmsh mesh -> assembly -> random
+  // scenario with the automatic force amplitude -> files, on a coarse box.
+  const pc::RobotSpec robot = pc::parse_robot(R"(
+name: box
+geometry: {kind: box, size: [0.02, 0.02, 0.06]}
+mesh: {element: tet10, size: 0.012}
+material: {youngs_modulus: 1.0e5, poisson_ratio: 0.45, density: 1070, rayleigh: {mass: 0.5, stiffness: 0.002}}
+fixed: [{plane: {point: [0, 0, 0], normal: [0, 0, 1]}}]
+contacts:
+  - {name: tip, region: {plane: {point: [0, 0, 0.06], normal: [0, 0, 1]}}}
+  - {name: side, region: {plane: {point: [0.02, 0, 0], normal: [1, 0, 0]}}}
+sensors: {imus: [{name: imu0, at: [0.01, 0.02, 0.05]}]}
+simulation: {dt: 0.002}
+)");
+  const pc::FemModel model = pc::assemble(robot, pc::make_mesh(robot));
+  pc::SimulateRequest request;
+  request.inputs.duration = 0.4;
+  request.inputs.seed = 3;
+  request.inputs.switch_period = 0.2;
+  request.snapshot_count = 4;
+  request.probes = {{"top_centre", Eigen::Vector3d(0.01, 0.01, 0.06)}};
+  const auto dir = fresh_dir("end_to_end");
+  const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, request, dir);
+  EXPECT_EQ(summary.steps, 200);
+  EXPECT_EQ(summary.dt, 0.002);
+  EXPECT_EQ(summary.n, model.n());
+  EXPECT_GT(summary.force_rms, 0.0);
+  // The automatic amplitude keeps the motion small: peaks of a few % of the 0.066 m diagonal.
+  EXPECT_GT(summary.max_probe_displacement, 1e-5);
+  EXPECT_LT(summary.max_probe_displacement, 0.066 * 0.2);
+  const auto j = nlohmann::json::parse(std::ifstream(dir / "scenario.json"));
+  EXPECT_EQ(j["probes"][0]["name"], "imu0");
+  EXPECT_EQ(j["probes"][1]["name"], "top_centre");
+  EXPECT_EQ(j["inputs"]["contact_schedule"], (std::vector<std::string>{"tip", "side"}));
+  EXPECT_EQ(j["snapshots"]["steps"], (std::vector<long>{0, 50, 100, 150, 200}));
+  std::ifstream csv(dir / "timeseries.csv");
+  std::string line;
+  std::vector<std::string> contacts;
+  std::getline(csv, line);
+  while (std::getline(csv, line)) contacts.push_back(line.substr(line.find(',', line.find(',') + 1) + 1, 4));
+  ASSERT_EQ(contacts.size(), 201u);
+  EXPECT_EQ(contacts[50], "tip,");
+  EXPECT_EQ(contacts[150], "side");
+  for (const auto& f : summary.files) EXPECT_TRUE(std::filesystem::exists(f)) << f;
+  std::filesystem::remove_all(dir);
 }
