@@ -583,6 +583,8 @@ TEST(FemLoads, PneuNetChambersAreClosedAndBendTheActuator) {
   const Mesh mesh = proprio::codegen::make_mesh(r);
   const FemModel model = proprio::codegen::assemble(r, mesh);
   ASSERT_EQ(model.p(), 2);
+  ASSERT_EQ(model.contacts.size(), 1u);
+  EXPECT_LT((resultants(model, model.contacts[0].A_e) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   const VectorXd x = free_part(model, nodal(mesh, [](const Vector3d& y) { return y; }));
   const Eigen::Matrix3Xd resultant = resultants(model, model.B_p);
   for (int c = 0; c < model.p(); ++c) {
