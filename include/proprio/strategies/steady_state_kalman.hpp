@@ -1,0 +1,265 @@
+// proprio online side: steady-state Kalman filter on the augmented model of MATH.md §4.
+// The constant gain comes from the filter's discrete algebraic Riccati equation (DARE)
+//   P = F P F^T - F P H^T (H P H^T + R)^-1 H P F^T + Q_w,   Q_w = blkdiag(Q_z, C_f),
+// solved once at construction by the structure-preserving doubling algorithm (SDA, quadratic
+// convergence; Chu, Fan, Lin 2005) on X = F X (I + G X)^-1 F^T + Q_w with G = H^T R^-1 H, then
+// validated by the residual of the DARE itself (status not_converged when it does not settle).
+// A step is then X^- = F X + G_p p, X = X^- + K (y - H X^-): no covariance work at all.
+// Masked IMUs: their innovation rows are zeroed (the full-set gain is then not optimal for the
+// subset, but stays stable in practice; use AugmentedKalman when IMUs drop out often).
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include <cmath>
+#include <cstdint>
+
+#include "proprio/detail/common.hpp"
+#include "proprio/model.hpp"
+#include "proprio/noise.hpp"
+#include "proprio/sensors.hpp"
+#include "proprio/status.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
+
+namespace proprio {
+
+struct SteadyStateKalmanOptions {
+  double gate_probability = 1.0 - 1e-9;  ///< chi-square gate on the innovation; >= 1 disables
+  int max_consecutive_rejections = 20;   ///< then the update is forced
+  int max_doubling_iterations = 100;     ///< SDA iterations (each doubles the horizon)
+  double tolerance = 1e-12;              ///< relative change of the SDA iterate to stop
+  double residual_tolerance = 1e-8;      ///< accepted relative DARE residual
+  bool compute_likelihood = false;       ///< log-likelihood of every innovation (switching bank)
+};
+
+/// Result of the DARE solve (dynamic sizes: construction time only).
+struct DareSolution {
+  Eigen::MatrixXd P_prior;    ///< a-priori steady-state covariance (the DARE solution)
+  Eigen::MatrixXd P_post;     ///< a-posteriori covariance (I - K H) P_prior
+  Eigen::MatrixXd K;          ///< steady-state gain P_prior H^T (H P_prior H^T + R)^-1
+  Eigen::MatrixXd S;          ///< innovation covariance H P_prior H^T + R
+  double residual = 0.0;      ///< |P - Ric(P)| / |P|
+  int iterations = 0;
+  Status status = Status::not_initialized;
+};
+
+/// Filter DARE by doubling. F: n x n, H: m x n, Qw: n x n PSD, R: m x m SPD.
+inline DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H,
+                                      const Eigen::MatrixXd& Qw, const Eigen::MatrixXd& R,
+                                      int max_iterations = 100, double tolerance = 1e-12,
+                                      double residual_tolerance = 1e-8) {
+  DareSolution out;
+  const Eigen::Index n = F.rows();
+  Eigen::LLT<Eigen::MatrixXd> rllt(R);
+  if (rllt.info() != Eigen::Success) { out.status = Status::invalid_noise; return out; }
+  Eigen::MatrixXd A = F.transpose();
+  Eigen::MatrixXd G = H.transpose() * rllt.solve(H);
+  Eigen::MatrixXd X = Qw;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  out.status = Status::not_converged;
+  for (int k = 0; k < max_iterations; ++k) {
+    out.iterations = k + 1;
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + G * X);
+    const Eigen::MatrixXd WA = lu.solve(A);   // (I + G X)^-1 A
+    const Eigen::MatrixXd WG = lu.solve(G);   // (I + G X)^-1 G
+    const Eigen::MatrixXd Xn = X + A.transpose() * X * WA;
+    G = G + A * WG * A.transpose();
+    A = A * WA;
+    G = 0.5 * (G + G.transpose()).eval();
+    const Eigen::MatrixXd Xs = 0.5 * (Xn + Xn.transpose());
+    const double change = (Xs - X).norm() / std::max(Xs.norm(), 1e-300);
+    X = Xs;
+    if (!X.allFinite()) { out.status = Status::numerical_failure; return out; }
+    if (change < tolerance) { out.status = Status::ok; break; }
+  }
+  // Validate on the DARE itself, whatever the iteration said.
+  const Eigen::MatrixXd S = H * X * H.transpose() + R;
+  Eigen::LLT<Eigen::MatrixXd> sllt(S);
+  if (sllt.info() != Eigen::Success) { out.status = Status::numerical_failure; return out; }
+  const Eigen::MatrixXd PHt = X * H.transpose();
+  const Eigen::MatrixXd ric = F * (X - PHt * sllt.solve(PHt.transpose())) * F.transpose() + Qw;
+  out.residual = (ric - X).norm() / std::max(X.norm(), 1e-300);
+  if (out.residual > residual_tolerance) out.status = Status::not_converged;
+  else if (out.status == Status::not_converged) out.status = Status::ok;  // settled below tolerance
+  out.P_prior = X;
+  out.S = S;
+  out.K = sllt.solve(PHt.transpose()).transpose();
+  out.P_post = X - out.K * PHt.transpose();
+  out.P_post = 0.5 * (out.P_post + out.P_post.transpose()).eval();
+  return out;
+}
+
+namespace detail {
+
+template <int R, int Q, int P, int ND, int NY, int NO>
+class SteadyStateKalmanCore {
+ public:
+  static constexpr int Z = times(2, R);
+  static constexpr int X = plus(Z, Q);
+  static constexpr int NT = NY == Eigen::Dynamic ? Eigen::Dynamic : NY + 1;
+  using ModelT = ModelData<R, Q, P, NO>;
+  using SensorsT = SensorData<R, ND>;
+  using NoiseT = Noise<NY, Z, Q>;
+  using Options = SteadyStateKalmanOptions;
+  static constexpr bool has_covariance = true;
+
+  Status init(const ModelT& m, const SensorsT& s, const NoiseT& n, const Options& o) {
+    status_ = Status::not_initialized;
+    if (Status st = m.validate(); st != Status::ok) return status_ = st;
+    if (Status st = s.validate(m.r()); st != Status::ok) return status_ = st;
+    if (!n.valid()) return status_ = Status::invalid_noise;
+    r_ = m.r(); q_ = m.q(); p_ = m.p(); z_ = 2 * r_; x_ = z_ + q_;
+    lay_ = s.layout(); ny_ = lay_.rows();
+    if (n.R().rows() != ny_ || n.Qz().rows() != z_ || n.Cf().rows() != q_) return status_ = Status::size_mismatch;
+    if (!(o.gate_probability > 0.0) || o.max_consecutive_rejections < 0 || o.max_doubling_iterations < 1)
+      return status_ = Status::invalid_argument;
+    opt_ = o;
+    A1_ = m.A1; Af_ = m.Af; Ap_ = m.Ap; U1_out_ = m.U1_out;
+    build_hz(s.HU1, lay_, Hz_);
+    Mat<X, X> F;
+    Mat<X, P> G;
+    build_augmented(m, F, G);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ny_, x_);
+    H.leftCols(z_) = Hz_;
+    Eigen::MatrixXd Qw = Eigen::MatrixXd::Zero(x_, x_);
+    Qw.topLeftCorner(z_, z_) = n.Qz();
+    Qw.bottomRightCorner(q_, q_) = n.Cf();
+    dare_ = solve_filter_dare(F, H, Qw, n.R(), o.max_doubling_iterations, o.tolerance, o.residual_tolerance);
+    if (dare_.status != Status::ok) return status_ = dare_.status;
+    K_ = dare_.K;
+    P_ = dare_.P_post;
+    Eigen::LLT<Eigen::MatrixXd> sllt(dare_.S);
+    const Eigen::MatrixXd L = sllt.matrixL();
+    Linv_ = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(ny_, ny_));
+    logdetS_ = 0.0;
+    for (int i = 0; i < ny_; ++i) logdetS_ += 2.0 * std::log(L(i, i));
+    gate_.resize(ny_ + 1);
+    for (int d = 0; d <= ny_; ++d) gate_(d) = chi_square_quantile(d, o.gate_probability);
+    Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
+    reset();
+    return status_ = Status::ok;
+  }
+
+  void reset() noexcept {
+    X_.setZero(x_);
+    rejections_ = consecutive_ = steps_ = 0;
+    nis_ = loglik_ = 0.0;
+  }
+
+  template <class DY, class DP>
+  Status step(const Eigen::MatrixBase<DY>& y, const Eigen::MatrixBase<DP>& pr, ImuMask mask) noexcept {
+    if (status_ != Status::ok) return Status::not_initialized;
+    if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
+    mask = clamp_mask(mask, lay_.imus);
+    if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
+    // X^- = F X + G_p p (blockwise, F = [[A1, Af], [0, I]])
+    tz_.noalias() = A1_ * X_.template segment<Z>(0, z_);
+    tz_.noalias() += Af_ * X_.template segment<Q>(z_, q_);
+    if (p_ > 0) tz_.noalias() += Ap_ * pr;
+    Xp_.template segment<Z>(0, z_) = tz_;
+    Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
+    ++steps_;
+    const int active = active_rows(lay_, mask);
+    if (active == 0) {
+      X_ = Xp_;
+      return Status::predict_only;
+    }
+    nu_ = y;
+    nu_.noalias() -= Hz_ * tz_;
+    if (mask.any()) {
+      for (int i = 0; i < lay_.imus; ++i) {
+        if (!mask.is_missing(i)) continue;
+        nu_.template segment<6>(lay_.displacement_row(i)).setZero();
+        if (lay_.rates) nu_.template segment<6>(lay_.velocity_row(i)).setZero();
+      }
+    }
+    if (opt_.gate_probability < 1.0 || opt_.compute_likelihood) {
+      w_.noalias() = Linv_ * nu_;
+      nis_ = w_.squaredNorm();
+      loglik_ = -0.5 * (nis_ + logdetS_ + ny_ * log_two_pi);
+      if (opt_.gate_probability < 1.0 && nis_ > gate_(mask.any() ? active : ny_)) {
+        ++rejections_;
+        if (++consecutive_ <= opt_.max_consecutive_rejections) {
+          X_ = Xp_;
+          return Status::outlier_rejected;
+        }
+      }
+      consecutive_ = 0;
+    }
+    X_ = Xp_;
+    X_.noalias() += K_ * nu_;
+    return mask.any() ? Status::masked : Status::ok;
+  }
+
+  auto xi_dot() const noexcept { return X_.template segment<R>(0, r_); }
+  auto xi() const noexcept { return X_.template segment<R>(r_, r_); }
+  auto force() const noexcept { return X_.template segment<Q>(z_, q_); }
+  const Vec<X>& state() const noexcept { return X_; }
+  /// Constant a-posteriori covariance of the steady state.
+  const Mat<X, X>& covariance() const noexcept { return P_; }
+  auto xi_covariance() const noexcept { return P_.template block<R, R>(r_, r_, r_, r_); }
+  auto force_covariance() const noexcept { return P_.template block<Q, Q>(z_, z_, q_, q_); }
+  const Mat<X, NY>& gain() const noexcept { return K_; }
+  const DareSolution& dare() const noexcept { return dare_; }
+  const Vec<times(3, NO)>& node_displacements() noexcept {
+    out_.noalias() = U1_out_ * xi();
+    return out_;
+  }
+  std::uint64_t rejections() const noexcept { return rejections_; }
+  std::uint64_t steps() const noexcept { return steps_; }
+  double last_nis() const noexcept { return nis_; }
+  double last_log_likelihood() const noexcept { return loglik_; }
+  Status status() const noexcept { return status_; }
+  int r() const noexcept { return r_; }
+  /// Switching bank: compute the innovation log-likelihood (or projection residual) every step.
+  void enable_likelihood(bool on) noexcept { opt_.compute_likelihood = on; }
+
+  template <class Src, class TM>
+  void transfer_from(const Src& src, const TM& T) noexcept {
+    X_.setZero();
+    X_.template segment<R>(0, r_).noalias() = T * src.xi_dot();
+    X_.template segment<R>(r_, r_).noalias() = T * src.xi();
+    consecutive_ = 0;
+  }
+
+ private:
+  Status status_ = Status::not_initialized;
+  Options opt_{};
+  MeasurementLayout lay_{};
+  int r_ = 0, q_ = 0, p_ = 0, z_ = 0, x_ = 0, ny_ = 0;
+  Mat<Z, Z> A1_;
+  Mat<Z, Q> Af_;
+  Mat<Z, P> Ap_;
+  Mat<times(3, NO), R> U1_out_;
+  Mat<NY, Z> Hz_;
+  Mat<X, NY> K_;
+  Mat<X, X> P_;
+  Mat<NY, NY> Linv_;
+  double logdetS_ = 0.0;
+  Vec<NT> gate_;
+  DareSolution dare_;
+  Vec<X> X_, Xp_;
+  Vec<Z> tz_;
+  Vec<NY> nu_, w_;
+  Vec<times(3, NO)> out_;
+  std::uint64_t rejections_ = 0, steps_ = 0;
+  int consecutive_ = 0;
+  double nis_ = 0.0, loglik_ = 0.0;
+};
+
+}  // namespace detail
+
+namespace strategies {
+/// Constant-gain Kalman filter (gain from the DARE at construction).
+struct SteadyStateKalman {
+  using Options = SteadyStateKalmanOptions;
+  static constexpr bool stateful = true;
+  static constexpr bool supports_actuation = true;
+  template <int R, int Q, int P, int ND, int NY, int NO>
+  using core = detail::SteadyStateKalmanCore<R, Q, P, ND, NY, NO>;
+};
+}  // namespace strategies
+
+}  // namespace proprio

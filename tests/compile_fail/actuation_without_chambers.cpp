@@ -1,0 +1,13 @@
+// Actuation (pressures) given to the estimator of a model without pressure chambers.
+#include "common.hpp"
+
+int main() {
+  proprio::Estimator<cf::Oscillator, cf::OscillatorImus, cf::OscNoise, proprio::strategies::AugmentedKalman> e(cf::OscNoise{});
+  const Eigen::Matrix<double, 12, 1> y = Eigen::Matrix<double, 12, 1>::Zero();
+#ifdef PROPRIO_KO
+  const Eigen::Vector2d pressures(1.0, 2.0);
+  return static_cast<int>(e.step(y, pressures));
+#else
+  return static_cast<int>(e.step(y));
+#endif
+}

@@ -1,0 +1,23 @@
+# ctest helper: compile SRC; with EXPECT set, the compile must FAIL and its diagnostics must match
+# the regular expression EXPECT; without, it must succeed.
+# -DCOMPILER= -DSRC= -DINCLUDES=a;b -DKO=ON|OFF -DEXPECT=regex
+set(flags -std=c++17 -fsyntax-only -Wall -Wextra -Wpedantic)
+foreach(dir IN LISTS INCLUDES)
+  list(APPEND flags -I${dir})
+endforeach()
+if(KO)
+  list(APPEND flags -DPROPRIO_KO)
+endif()
+execute_process(COMMAND ${COMPILER} ${flags} ${SRC} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(KO)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "${SRC} (_ko) compiled, but must be refused with: ${EXPECT}")
+  endif()
+  if(NOT "${out}${err}" MATCHES "${EXPECT}")
+    message(FATAL_ERROR "${SRC} (_ko) failed without the expected message '${EXPECT}':\n${out}${err}")
+  endif()
+else()
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${SRC} (_ok) must compile:\n${out}${err}")
+  endif()
+endif()

@@ -1,0 +1,42 @@
+# Online (header-only) tests: one gtest program per *_test.cpp; *_long_test.cpp is labelled
+# "long" (outside the default run). Test model types live in models/.
+file(GLOB PROPRIO_ONLINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
+  get_filename_component(name ${src} NAME_WE)
+  set(labels online)
+  if(name MATCHES "_long_test$")
+    set(labels long)
+  endif()
+  proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio LABELS ${labels})
+  target_include_directories(online_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+# The allocation test also runs Eigen's own guard: any heap allocation inside Eigen while
+# set_is_malloc_allowed(false) is in force aborts the test.
+target_compile_definitions(online_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+# Every public header compiles alone in its own translation unit, -Wall -Wextra -Wpedantic
+# -Werror, under GCC and Clang, as C++17 and C++20.
+get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+file(GLOB_RECURSE PROPRIO_ONLINE_HEADERS RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/include/proprio/*.hpp)
+find_program(PROPRIO_GXX NAMES g++ g++-12)
+find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)
+foreach(compiler_var PROPRIO_GXX PROPRIO_CLANGXX)
+  set(compiler ${${compiler_var}})
+  if(NOT compiler)
+    continue()
+  endif()
+  get_filename_component(cname ${compiler} NAME)
+  foreach(std 17 20)
+    foreach(header IN LISTS PROPRIO_ONLINE_HEADERS)
+      string(REPLACE "/" "_" hname ${header})
+      string(REPLACE ".hpp" "" hname ${hname})
+      add_test(NAME online_header_${hname}_${cname}_cxx${std}
+               COMMAND ${CMAKE_COMMAND} -DCOMPILER=${compiler} -DSTD=${std} -DHEADER=${header}
+                       -DINCLUDES=${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}
+                       -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/header_tu
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_header.cmake)
+      set_tests_properties(online_header_${hname}_${cname}_cxx${std} PROPERTIES LABELS "online;headers")
+    endforeach()
+  endforeach()
+endforeach()

@@ -1,0 +1,248 @@
+// AugmentedKalman and SteadyStateKalman (MATH.md §4): DARE convergence, step-force recovery,
+// NaN rejection, masking, the exactness of the compressed update, the chi-square gate, and
+// noise validation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "helpers.hpp"
+#include "models/oscillator.hpp"
+#include "models/synthetic.hpp"
+#include "proprio/dynamic.hpp"
+#include "proprio/estimator.hpp"
+
+using namespace proprio;
+using namespace proprio_test;
+
+namespace {
+using Syn = Synthetic<4, 3, 2>;
+using SynImus = SyntheticImus<Syn, 2, true>;
+using SynNoise = NoiseFor<Syn, SynImus>;
+using SynKF = Estimator<Syn, SynImus, SynNoise, strategies::AugmentedKalman>;
+using SynSS = Estimator<Syn, SynImus, SynNoise, strategies::SteadyStateKalman>;
+using OscNoise = NoiseFor<Oscillator, OscillatorImus>;
+using OscKF = Estimator<Oscillator, OscillatorImus, OscNoise, strategies::AugmentedKalman>;
+using OscSS = Estimator<Oscillator, OscillatorImus, OscNoise, strategies::SteadyStateKalman>;
+
+SynNoise syn_noise() { return diagonal_noise<SynNoise>(1e-4, 1e-8, 10.0); }
+}  // namespace
+
+TEST(SteadyStateKalman, DareSolvedAndValidated) {
+  SynSS ss(syn_noise());
+  ASSERT_EQ(ss.status(), Status::ok);
+  const DareSolution& d = ss.core().dare();
+  EXPECT_EQ(d.status, Status::ok);
+  EXPECT_LT(d.residual, 1e-10);
+  EXPECT_TRUE(is_spd(d.P_prior));
+  EXPECT_TRUE(is_spd(d.P_post));
+  // one doubling step is not enough: the solver must say so, not hand out a wrong gain
+  SteadyStateKalmanOptions o;
+  o.max_doubling_iterations = 1;
+  SynSS bad(syn_noise(), o);
+  EXPECT_EQ(bad.status(), Status::not_converged);
+  Vec<24> y = Vec<24>::Zero();
+  EXPECT_EQ(bad.step(y, Vec<2>::Zero()), Status::not_initialized);
+}
+
+TEST(AugmentedKalman, CovarianceConvergesToDareSolution) {
+  // The covariance recursion does not depend on the data: with the gate off, P_k -> P_post.
+  AugmentedKalmanOptions o;
+  o.gate_probability = 1.0;
+  SynKF kf(syn_noise(), o);
+  SynSS ss(syn_noise());
+  ASSERT_EQ(kf.status(), Status::ok);
+  const Vec<24> y = Vec<24>::Zero();
+  for (int k = 0; k < 20000; ++k) ASSERT_EQ(kf.step(y, Vec<2>::Zero()), Status::ok);
+  const Eigen::MatrixXd P = kf.core().covariance();
+  const Eigen::MatrixXd Pss = ss.core().dare().P_post;
+  EXPECT_LT((P - Pss).norm() / Pss.norm(), 1e-8);
+  // and the gains agree: the same data gives the same estimate once both have converged
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  Vec<2> p;
+  Vec<3> f(1.0, -2.0, 0.5);
+  double max_diff = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    p << std::sin(0.01 * k), std::cos(0.013 * k);
+    truth.step(f, p);
+    const Vec<24> yk = truth.measure();
+    kf.step(yk, p);
+    ss.step(yk, p);
+    if (k > 3000) max_diff = std::max(max_diff, (kf.core().state() - ss.core().state()).norm());
+  }
+  EXPECT_LT(max_diff, 1e-6 * kf.core().state().norm());
+}
+
+TEST(AugmentedKalman, RecoversStepForce) {
+  OscKF kf(diagonal_noise<OscNoise>(1e-5, 1e-10, 50.0));
+  OscSS ss(diagonal_noise<OscNoise>(1e-5, 1e-10, 50.0));
+  ASSERT_EQ(kf.status(), Status::ok);
+  ASSERT_EQ(ss.status(), Status::ok);
+  ReducedTruth<Oscillator, OscillatorImus> truth;
+  truth.sigma = 1e-5;
+  Vec<1> f = Vec<1>::Zero();
+  for (int k = 0; k < 3000; ++k) {
+    if (k == 500) f(0) = 3.0;
+    truth.step(f, Vec<0>{});
+    const Vec<6 * 2> y = truth.measure();
+    ASSERT_TRUE(advanced(kf.step(y)));
+    ASSERT_TRUE(advanced(ss.step(y)));
+    if (k == 499) {
+      EXPECT_LT(std::abs(kf.force()(0)), 0.1);
+    }
+  }
+  EXPECT_NEAR(kf.force()(0), 3.0, 0.03);
+  EXPECT_NEAR(ss.force()(0), 3.0, 0.03);
+  EXPECT_LT(std::abs(kf.force()(0) - 3.0), 4.0 * std::sqrt(kf.force_covariance()(0, 0)));
+  EXPECT_LT((kf.xi() - truth.xi()).norm(), 1e-3 * truth.xi().norm());
+  EXPECT_LT((kf.node_displacements() - Oscillator::U1_out() * truth.xi()).norm(),
+            1e-3 * (Oscillator::U1_out() * truth.xi()).norm());
+}
+
+TEST(AugmentedKalman, NaNRejectedStateUnchanged) {
+  SynKF kf(syn_noise());
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  for (int k = 0; k < 50; ++k) {
+    truth.step(Vec<3>(1, 2, 3), Vec<2>(0.1, 0.2));
+    kf.step(truth.measure(), Vec<2>(0.1, 0.2));
+  }
+  const Vec<4 * 2 + 3> X = kf.core().state();
+  const Mat<11, 11> P = kf.core().covariance();
+  Vec<24> y = truth.measure();
+  y(3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan);
+  y(3) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan);
+  y(3) = 0.0;
+  EXPECT_EQ(kf.step(y, Vec<2>(std::nan(""), 0.2)), Status::rejected_nan);
+  EXPECT_TRUE((kf.core().state().array() == X.array()).all());
+  EXPECT_TRUE((kf.core().covariance().array() == P.array()).all());
+  // NaN in the rows of a masked IMU is not looked at (row 3 is IMU 0's velocity block)
+  y(3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2), ImuMask::only_missing(0)), Status::masked);
+  EXPECT_TRUE(kf.core().state().allFinite());
+}
+
+TEST(AugmentedKalman, MaskedImuEqualsEstimatorWithoutIt) {
+  // The masked update must be exactly the update with IMU 1's rows removed (R's marginal block).
+  Eigen::MatrixXd A = random_matrix(24, 24, 99);
+  SynNoise::RMatrix R = 1e-8 * (A * A.transpose() + 24.0 * Eigen::MatrixXd::Identity(24, 24));
+  const SynNoise noise = SynNoise::make(R, SynNoise::QzMatrix::Identity() * 1e-8, SynNoise::CfMatrix::Identity() * 10.0);
+  ASSERT_TRUE(noise.valid());
+  SynKF kf(noise);
+  // reduced set: IMU 0 only, rows [v_0 (0..5); d_0 (12..17)]
+  const int keep[12] = {0, 1, 2, 3, 4, 5, 12, 13, 14, 15, 16, 17};
+  Eigen::MatrixXd R0(12, 12);
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j) R0(i, j) = R(keep[i], keep[j]);
+  DynamicSensors s0;
+  s0.HU1 = SynImus::HU1().topRows(6);
+  s0.imus = 1;
+  s0.rates = true;
+  DynamicEstimator<strategies::AugmentedKalman> one(to_dynamic(model_data<Syn>()), s0,
+                                                    DynamicNoise::make(R0, noise.Qz(), noise.Cf()));
+  ASSERT_EQ(one.status(), Status::ok);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  Eigen::VectorXd y0(12);
+  for (int k = 0; k < 200; ++k) {
+    const Vec<2> p(std::sin(0.05 * k), 0.3);
+    truth.step(Vec<3>(1, -1, 2), p);
+    Vec<24> y = truth.measure();
+    for (int i = 0; i < 12; ++i) y0(i) = y(keep[i]);
+    y.segment<6>(6).setConstant(1e9);  // garbage in the masked rows must not matter
+    ASSERT_EQ(kf.step(y, p, ImuMask::only_missing(1)), Status::masked);
+    ASSERT_EQ(one.step(y0, Eigen::VectorXd(p)), Status::ok);
+  }
+  EXPECT_LT((kf.core().state() - one.core().state()).norm(), 1e-9 * one.core().state().norm());
+  EXPECT_LT((kf.core().covariance() - one.core().covariance()).norm(), 1e-9 * one.core().covariance().norm());
+  // every IMU masked: prediction only
+  SynKF copy = kf;
+  EXPECT_EQ(kf.step(Vec<24>::Zero(), Vec<2>::Zero(), ImuMask{3u}), Status::predict_only);
+  const Vec<11> Xp = copy.core().state();
+  Vec<8> zp = Syn::A1() * Xp.head<8>() + Syn::Af() * Xp.tail<3>();
+  EXPECT_LT((kf.core().state().head<8>() - zp).norm(), 1e-14 * zp.norm() + 1e-300);
+}
+
+TEST(AugmentedKalman, CompressedUpdateIsExact) {
+  AugmentedKalmanOptions fast, general;
+  fast.compute_likelihood = general.compute_likelihood = true;
+  general.compress_measurement = false;
+  SynKF a(syn_noise(), fast), b(syn_noise(), general);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  for (int k = 0; k < 500; ++k) {
+    const Vec<2> p(0.2, std::cos(0.02 * k));
+    truth.step(Vec<3>(0.5, 0.0, -1.0), p);
+    const Vec<24> y = truth.measure();
+    ASSERT_EQ(a.step(y, p), Status::ok);
+    ASSERT_EQ(b.step(y, p), Status::ok);
+    ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
+    ASSERT_NEAR(a.last_log_likelihood(), b.last_log_likelihood(), 1e-8 * std::abs(b.last_log_likelihood()));
+  }
+  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
+  EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
+}
+
+TEST(AugmentedKalman, GateRejectsOutliersAndCounts) {
+  SynKF kf(syn_noise());
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  for (int k = 0; k < 300; ++k) {
+    truth.step(Vec<3>(1, 0, 0), Vec<2>::Zero());
+    ASSERT_EQ(kf.step(truth.measure(), Vec<2>::Zero()), Status::ok);
+  }
+  EXPECT_EQ(kf.rejections(), 0u);
+  SynKF pred = kf;
+  pred.step(Vec<24>::Zero(), Vec<2>::Zero(), ImuMask{3u});  // the prediction alone
+  truth.step(Vec<3>(1, 0, 0), Vec<2>::Zero());
+  Vec<24> y = truth.measure();
+  y(15) += 0.5;  // a 5000-sigma glitch on one row
+  EXPECT_EQ(kf.step(y, Vec<2>::Zero()), Status::outlier_rejected);
+  EXPECT_EQ(kf.rejections(), 1u);
+  EXPECT_TRUE((kf.core().state().array() == pred.core().state().array()).all());
+  // a persistent change is accepted after max_consecutive_rejections
+  int rejected = 0;
+  while (rejected < 100 && kf.step(y, Vec<2>::Zero()) == Status::outlier_rejected) ++rejected;
+  EXPECT_EQ(rejected, AugmentedKalmanOptions{}.max_consecutive_rejections - 1);
+  EXPECT_EQ(kf.rejections(), static_cast<std::uint64_t>(AugmentedKalmanOptions{}.max_consecutive_rejections + 1));
+}
+
+TEST(Noise, ValidatedAtConstruction) {
+  SynNoise::RMatrix R = SynNoise::RMatrix::Identity();
+  R(0, 0) = -1.0;
+  EXPECT_EQ(SynNoise::make(R, SynNoise::QzMatrix::Identity(), SynNoise::CfMatrix::Identity()).status(), Status::invalid_noise);
+  R = SynNoise::RMatrix::Identity();
+  R(0, 1) = 0.5;  // not symmetric
+  EXPECT_EQ(SynNoise::make(R, SynNoise::QzMatrix::Identity(), SynNoise::CfMatrix::Identity()).status(), Status::invalid_noise);
+  R(0, 1) = 0.0;
+  SynNoise::CfMatrix Cf = SynNoise::CfMatrix::Identity();
+  Cf(2, 2) = std::nan("");
+  const SynNoise bad = SynNoise::make(R, SynNoise::QzMatrix::Identity(), Cf);
+  EXPECT_EQ(bad.status(), Status::invalid_noise);
+  SynKF kf(bad);
+  EXPECT_EQ(kf.status(), Status::invalid_noise);
+  EXPECT_EQ(kf.step(Vec<24>::Zero(), Vec<2>::Zero()), Status::not_initialized);
+  EXPECT_EQ(SynKF(SynNoise{}).status(), Status::invalid_noise);
+  // truncation term (MATH.md §6): adds H U_2 Sigma_2 U_2^T H^T to the displacement block only
+  SynNoise n = syn_noise();
+  const Eigen::MatrixXd hu2 = random_matrix(12, 2, 5);
+  const Eigen::Vector2d sig(0.3, 0.1);
+  ASSERT_EQ(n.add_truncation_term(MeasurementLayout{2, true}, hu2, sig, 2.0), Status::ok);
+  const Eigen::MatrixXd expected = 1e-8 * Eigen::MatrixXd::Identity(12, 12) + 2.0 * hu2 * sig.asDiagonal() * hu2.transpose();
+  EXPECT_LT((n.R().bottomRightCorner(12, 12) - expected).norm(), 1e-15);
+  EXPECT_EQ((n.R().topLeftCorner(12, 12) - 1e-8 * Eigen::MatrixXd::Identity(12, 12)).norm(), 0.0);
+  EXPECT_EQ(n.add_truncation_term(MeasurementLayout{2, true}, hu2, Eigen::Vector3d(1, 1, 1), 1.0), Status::size_mismatch);
+}
+
+TEST(Estimator, DynamicSizeMismatchIsAStatus) {
+  DynamicEstimator<strategies::AugmentedKalman> d(to_dynamic(model_data<Syn>()), to_dynamic(sensor_data<SynImus>()),
+                                                  DynamicNoise::make(syn_noise().R(), syn_noise().Qz(), syn_noise().Cf()));
+  ASSERT_EQ(d.status(), Status::ok);
+  EXPECT_EQ(d.step(Eigen::VectorXd::Zero(23), Eigen::VectorXd::Zero(2)), Status::size_mismatch);
+  EXPECT_EQ(d.step(Eigen::VectorXd::Zero(24), Eigen::VectorXd::Zero(1)), Status::size_mismatch);
+  DynamicNoise wrong = DynamicNoise::make(Eigen::MatrixXd::Identity(12, 12), syn_noise().Qz(), syn_noise().Cf());
+  DynamicEstimator<strategies::AugmentedKalman> w(to_dynamic(model_data<Syn>()), to_dynamic(sensor_data<SynImus>()), wrong);
+  EXPECT_EQ(w.status(), Status::size_mismatch);
+}

@@ -1,0 +1,46 @@
+// Test model with known answers: a two-mode oscillator (r = 2), one force component (q = 1),
+// no chambers, one IMU with rates. Mr, Cr, Kr are literals; A1, Af, Ap follow from MATH.md §4.
+#pragma once
+
+#include "models/pmi.hpp"
+#include "proprio/sensors.hpp"
+
+namespace proprio_test {
+
+struct Oscillator : ModelFromData<Oscillator, 2, 1, 0, 1> {
+  static constexpr double dt = 1e-3;
+  static constexpr const char* name = "oscillator";
+  static constexpr int contact_case = 0;
+  static const Data& data() {
+    static const Data d = [] {
+      Data m;
+      m.dt = dt;
+      m.Mr << 2.0, 0.3, 0.3, 1.0;
+      m.Kr << 400.0, -50.0, -50.0, 900.0;
+      m.Cr = 0.5 * m.Mr + 0.002 * m.Kr;  // Rayleigh, MATH.md §1
+      m.Brf << 1.0, 0.4;
+      m.Brp.setZero();
+      m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
+      m.U1_out << 1.0, 0.5, 0.2, -0.3, 0.0, 1.0;
+      m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
+      pmi_discretize(m);
+      return m;
+    }();
+    return d;
+  }
+};
+
+struct OscillatorImus {
+  using model = Oscillator;
+  static constexpr int imus = 1;
+  static constexpr bool rates = true;
+  static constexpr bool observable = true;
+  static constexpr int pressures = 0;
+  static Eigen::Matrix<double, 6, 2> HU1() {
+    Eigen::Matrix<double, 6, 2> h;
+    h << 1.0, 0.0, 0.0, 1.0, 0.5, 0.5, -0.2, 0.7, 0.3, -0.4, 0.1, 0.9;
+    return h;
+  }
+};
+
+}  // namespace proprio_test

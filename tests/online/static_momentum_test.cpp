@@ -1,0 +1,115 @@
+// StaticLeastSquares (MATH.md §5) against a direct dense solve, masked rows, and quasi-static
+// force recovery on a full-order model; MomentumObserver (§9) converging to a constant load.
+#include <gtest/gtest.h>
+
+#include "helpers.hpp"
+#include "models/chain.hpp"
+#include "models/oscillator.hpp"
+#include "proprio/estimator.hpp"
+
+using namespace proprio;
+using namespace proprio_test;
+
+namespace {
+using CImus = ChainImus<Chain1>;
+using CNoise = NoiseFor<Chain1, CImus>;
+using CLS = Estimator<Chain1, CImus, CNoise, strategies::StaticLeastSquares>;
+
+CNoise chain_noise() {
+  Eigen::MatrixXd A = random_matrix(24, 24, 3);
+  CNoise::RMatrix R = 1e-10 * (A * A.transpose() + 24.0 * Eigen::MatrixXd::Identity(24, 24));
+  return CNoise::make(R, CNoise::QzMatrix::Identity() * 1e-10, CNoise::CfMatrix::Identity());
+}
+}  // namespace
+
+TEST(StaticLeastSquares, MatchesDirectDenseSolve) {
+  const CNoise noise = chain_noise();
+  StaticLeastSquaresOptions o;
+  o.lambda = 1e-3;
+  CLS ls(noise, o);
+  ASSERT_EQ(ls.status(), Status::ok);
+  const Vec<24> y = random_matrix(24, 1, 11) * 1e-3;
+  ASSERT_EQ(ls.step(y), Status::ok);
+  // (3.4) as a stacked least-squares problem solved by QR: [L^-1 H U_1; sqrt(lambda) Kr^1/2] xi = [L^-1 y; 0]
+  const Eigen::MatrixXd Rd = noise.R().bottomRightCorner(12, 12);
+  const Eigen::MatrixXd Linv = Eigen::MatrixXd(Rd.llt().matrixL()).inverse();
+  const Eigen::MatrixXd Ks = Eigen::MatrixXd(Chain1::Kr().llt().matrixL()).transpose();
+  Eigen::MatrixXd A(12 + 9, 9);
+  A << Linv * CImus::HU1(), std::sqrt(o.lambda) * Ks;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(21);
+  b.head(12) = Linv * y.tail<12>();
+  const Eigen::VectorXd xi = A.colPivHouseholderQr().solve(b);
+  EXPECT_LT((ls.xi() - xi).norm(), 1e-10 * xi.norm());
+  const Eigen::VectorXd f = Chain1::projection_gain() * xi;
+  EXPECT_LT((ls.force() - f).norm(), 1e-10 * f.norm());
+  // rates present: xi' is the same least squares on the velocity rows
+  const Eigen::MatrixXd Rv = noise.R().topLeftCorner(12, 12);
+  const Eigen::MatrixXd Lv = Eigen::MatrixXd(Rv.llt().matrixL()).inverse();
+  A.topRows(12) = Lv * CImus::HU1();
+  b.head(12) = Lv * y.head<12>();
+  EXPECT_LT((ls.xi_dot() - A.colPivHouseholderQr().solve(b)).norm(), 1e-10 * xi.norm() * 1e3);
+  // constant covariance G R G^T
+  const Eigen::MatrixXd G = ls.core().gain();
+  EXPECT_LT((Eigen::MatrixXd(ls.xi_covariance()) - G * Rd * G.transpose()).norm(), 1e-12 * (G * Rd * G.transpose()).norm());
+}
+
+TEST(StaticLeastSquares, MaskedRowsMatchDirectSolveOnTheRest) {
+  const CNoise noise = chain_noise();
+  CLS ls(noise);
+  const Vec<24> y = random_matrix(24, 1, 12) * 1e-3;
+  // IMU 1 masked: only IMU 0's displacement rows (12..17) remain; 6 rows < r = 9 would be
+  // rank deficient for lambda = 0, so use lambda > 0 here
+  StaticLeastSquaresOptions o;
+  o.lambda = 1e-2;
+  CLS lsl(noise, o);
+  ASSERT_EQ(lsl.step(y, ImuMask::only_missing(1)), Status::masked);
+  const Eigen::MatrixXd Raa = noise.R().block(12, 12, 6, 6);
+  const Eigen::MatrixXd H0 = CImus::HU1().topRows(6);
+  const Eigen::MatrixXd N = H0.transpose() * Raa.inverse() * H0 + o.lambda * Eigen::MatrixXd(Chain1::Kr());
+  const Eigen::VectorXd xi = N.ldlt().solve(H0.transpose() * Raa.inverse() * y.segment<6>(12));
+  EXPECT_LT((lsl.xi() - xi).norm(), 1e-9 * xi.norm());
+  EXPECT_EQ(ls.step(y, ImuMask{3u}), Status::predict_only);
+}
+
+TEST(StaticLeastSquares, RecoversQuasiStaticForceOfTheFullModel) {
+  // Full-order static shape under a load at case 1's node: x = K^-1 A_e f lies in U_1 (its
+  // static correction), so (3.4)-(3.5) must return f exactly from noise-free measurements.
+  const ChainFull& full = ChainFull::get();
+  const Eigen::Vector3d f(0.3, -0.2, 0.5);
+  const Eigen::VectorXd x = full.K.llt().solve(ChainFull::Ae(Chain1::node) * f);
+  Vec<24> y;
+  y << Eigen::VectorXd::Zero(12), full.H * x;
+  CLS ls(chain_noise());
+  ASSERT_EQ(ls.step(y), Status::ok);
+  EXPECT_LT((ls.force() - f).norm(), 1e-8 * f.norm());
+  EXPECT_LT((ls.node_displacements() - x.tail<3>()).norm(), 1e-8 * x.tail<3>().norm());
+  EXPECT_LT((ls.core().smoothed_node_displacements() - x.tail<3>()).norm(), 1e-8 * x.tail<3>().norm());
+}
+
+TEST(MomentumObserver, ConvergesToConstantLoad) {
+  using ON = NoiseFor<Oscillator, OscillatorImus>;
+  using MO = Estimator<Oscillator, OscillatorImus, ON, strategies::MomentumObserver>;
+  MomentumObserverOptions o;
+  o.observer_gain = 100.0;
+  MO mo(diagonal_noise<ON>(1e-6, 1e-10, 1.0), o);
+  ASSERT_EQ(mo.status(), Status::ok);
+  ReducedTruth<Oscillator, OscillatorImus> truth;
+  const Vec<1> f(2.5);
+  for (int k = 0; k < 2000; ++k) {
+    truth.step(f, Vec<0>{});
+    ASSERT_EQ(mo.step(truth.measure()), Status::ok);
+  }
+  // rho -> U_1^T A_e f, f^ -> f (noise-free measurements)
+  EXPECT_LT((mo.core().residual() - Oscillator::Brf() * f).norm(), 1e-6 * (Oscillator::Brf() * f).norm());
+  EXPECT_NEAR(mo.force()(0), 2.5, 1e-6);
+  // and tracks with the first-order lag 1/K_O: after one time constant of a new load ~63 %
+  for (int k = 0; k < 10; ++k) {
+    truth.step(Vec<1>(3.5), Vec<0>{});
+    mo.step(truth.measure());
+  }
+  EXPECT_GT(mo.force()(0), 2.5 + 0.55);
+  EXPECT_LT(mo.force()(0), 2.5 + 0.72);
+  MomentumObserverOptions bad;
+  bad.observer_gain = 5000.0;  // K_O T >= 2: unstable
+  EXPECT_EQ(MO(diagonal_noise<ON>(1e-6, 1e-10, 1.0), bad).status(), Status::invalid_argument);
+}
