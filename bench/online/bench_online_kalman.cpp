@@ -45,16 +45,13 @@ const int registered = [] {
   using namespace proprio_bench;
   const char* n = "AugmentedKalman";
   register_fixed<AugmentedKalman, 2, 1>(n);
-  register_fixed<AugmentedKalman, 2, 2>(n);
   register_fixed<AugmentedKalman, 4, 1>(n);
-  register_fixed<AugmentedKalman, 4, 2>(n);
   register_fixed<AugmentedKalman, 6, 1>(n);
   register_fixed<AugmentedKalman, 6, 2>(n);
   register_fixed<AugmentedKalman, 6, 3>(n);
   register_fixed<AugmentedKalman, 6, 4>(n);
   register_fixed<AugmentedKalman, 8, 2>(n);
   register_fixed<AugmentedKalman, 12, 2>(n);
-  register_fixed<AugmentedKalman, 12, 4>(n);
   register_fixed<AugmentedKalman, 16, 3>(n);
   register_fixed<AugmentedKalman, 20, 4>(n);
   register_dynamic_grid<AugmentedKalman>(n);

@@ -9,12 +9,8 @@ const int registered = [] {
   using namespace proprio_bench;
   const char* n = "MomentumObserver";
   register_fixed<MomentumObserver, 2, 1>(n);
-  register_fixed<MomentumObserver, 4, 1>(n);
-  register_fixed<MomentumObserver, 6, 1>(n);
   register_fixed<MomentumObserver, 6, 2>(n);
-  register_fixed<MomentumObserver, 8, 2>(n);
   register_fixed<MomentumObserver, 12, 2>(n);
-  register_fixed<MomentumObserver, 16, 3>(n);
   register_fixed<MomentumObserver, 20, 4>(n);
   register_dynamic_grid<MomentumObserver>(n);
   return 0;

@@ -9,12 +9,8 @@ const int registered = [] {
   using namespace proprio_bench;
   const char* n = "StaticLeastSquares";
   register_fixed<StaticLeastSquares, 2, 1>(n);
-  register_fixed<StaticLeastSquares, 4, 1>(n);
-  register_fixed<StaticLeastSquares, 6, 1>(n);
   register_fixed<StaticLeastSquares, 6, 2>(n);
-  register_fixed<StaticLeastSquares, 8, 2>(n);
   register_fixed<StaticLeastSquares, 12, 2>(n);
-  register_fixed<StaticLeastSquares, 16, 3>(n);
   register_fixed<StaticLeastSquares, 20, 4>(n);
   register_dynamic_grid<StaticLeastSquares>(n);
   return 0;

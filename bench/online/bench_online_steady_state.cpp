@@ -9,12 +9,8 @@ const int registered = [] {
   using namespace proprio_bench;
   const char* n = "SteadyStateKalman";
   register_fixed<SteadyStateKalman, 2, 1>(n);
-  register_fixed<SteadyStateKalman, 4, 1>(n);
-  register_fixed<SteadyStateKalman, 6, 1>(n);
   register_fixed<SteadyStateKalman, 6, 2>(n);
-  register_fixed<SteadyStateKalman, 8, 2>(n);
   register_fixed<SteadyStateKalman, 12, 2>(n);
-  register_fixed<SteadyStateKalman, 16, 3>(n);
   register_fixed<SteadyStateKalman, 20, 4>(n);
   register_dynamic_grid<SteadyStateKalman>(n);
   return 0;

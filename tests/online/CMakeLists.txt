@@ -15,28 +15,32 @@ endforeach()
 target_compile_definitions(online_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 
 # Every public header compiles alone in its own translation unit, -Wall -Wextra -Wpedantic
-# -Werror, under GCC and Clang, as C++17 and C++20.
+# -Werror, under GCC (as C++17) and Clang (as C++20, which also takes the concepts branch);
+# the umbrella header additionally under GCC C++20 and Clang C++17, so both compilers see both
+# standards. Syntax-only: the point is self-containment and warnings, not code generation.
 get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 file(GLOB_RECURSE PROPRIO_ONLINE_HEADERS RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/include/proprio/*.hpp)
 find_program(PROPRIO_GXX NAMES g++ g++-12)
 find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)
-foreach(compiler_var PROPRIO_GXX PROPRIO_CLANGXX)
-  set(compiler ${${compiler_var}})
+function(proprio_header_test compiler std header)
   if(NOT compiler)
-    continue()
+    return()
   endif()
   get_filename_component(cname ${compiler} NAME)
-  foreach(std 17 20)
-    foreach(header IN LISTS PROPRIO_ONLINE_HEADERS)
-      string(REPLACE "/" "_" hname ${header})
-      string(REPLACE ".hpp" "" hname ${hname})
-      add_test(NAME online_header_${hname}_${cname}_cxx${std}
-               COMMAND ${CMAKE_COMMAND} -DCOMPILER=${compiler} -DSTD=${std} -DHEADER=${header}
-                       -DINCLUDES=${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}
-                       -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/header_tu
-                       -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_header.cmake)
-      set_tests_properties(online_header_${hname}_${cname}_cxx${std} PROPERTIES LABELS "online;headers")
-    endforeach()
-  endforeach()
+  string(REPLACE "/" "_" hname ${header})
+  string(REPLACE ".hpp" "" hname ${hname})
+  set(test online_header_${hname}_${cname}_cxx${std})
+  add_test(NAME ${test}
+           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${compiler} -DSTD=${std} -DHEADER=${header}
+                   -DINCLUDES=${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}
+                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/header_tu
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_header.cmake)
+  set_tests_properties(${test} PROPERTIES LABELS "online;headers")
+endfunction()
+foreach(header IN LISTS PROPRIO_ONLINE_HEADERS)
+  proprio_header_test("${PROPRIO_GXX}" 17 ${header})
+  proprio_header_test("${PROPRIO_CLANGXX}" 20 ${header})
 endforeach()
+proprio_header_test("${PROPRIO_GXX}" 20 proprio/proprio.hpp)
+proprio_header_test("${PROPRIO_CLANGXX}" 17 proprio/proprio.hpp)

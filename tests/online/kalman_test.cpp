@@ -109,6 +109,7 @@ TEST(AugmentedKalman, NaNRejectedStateUnchanged) {
   }
   const Vec<4 * 2 + 3> X = kf.core().state();
   const Mat<11, 11> P = kf.core().covariance();
+  truth.step(Vec<3>(1, 2, 3), Vec<2>(0.1, 0.2));
   Vec<24> y = truth.measure();
   y(3) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan);
