@@ -316,7 +316,7 @@ TEST(RandomInputs, FirstSamplesFollowTheDocumentedAlgorithm) {
 
 TEST(RandomInputs, BandLimitedScaledAndWithinPressureBounds) {
   pc::RandomInputOptions o;
-  o.duration = 60.0;
+  o.duration = 32.767;  // 2^15 samples: a fast FFT
   o.force_rms = 0.25;
   o.force_cutoff_hz = 20.0;
   o.pressure_cutoff_hz = 5.0;
@@ -324,7 +324,8 @@ TEST(RandomInputs, BandLimitedScaledAndWithinPressureBounds) {
   o.seed = 5;
   const pc::InputSeries s = pc::RandomInputs(o).generate(1);
   const Eigen::Index N = s.force.cols();
-  // RMS of each force component near the target (about 2 * 20 Hz * 60 s independent samples).
+  // RMS of each force component near the target (about 2 * 20 Hz * 33 s independent samples:
+  // the sample RMS scatters by about 2 %).
   for (int c = 0; c < 3; ++c) {
     const double rms = std::sqrt(s.force.row(c).squaredNorm() / static_cast<double>(N));
     EXPECT_NEAR(rms, o.force_rms, 0.1 * o.force_rms) << "component " << c;
