@@ -1,0 +1,79 @@
+// proprio generate ROBOT.yaml --out DIR [--json] [--check] [--no-full] [--lambda L] [--allow-unobservable]
+// Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
+// nothing is written: the headers under DIR are compared numerically with a fresh generation
+// (exit status 1 and the first difference when they are not current).
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <optional>
+
+#include "cli.hpp"
+#include "proprio/codegen/emit.hpp"
+
+namespace proprio::cli {
+
+void add_generate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("generate", "Generate fixed-size C++ model, sensor-set and case-list types for a robot");
+  auto robot_file = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  auto check = std::make_shared<bool>(false);
+  auto no_full = std::make_shared<bool>(false);
+  auto allow = std::make_shared<bool>(false);
+  auto lambda = std::make_shared<std::optional<double>>();
+  auto tolerance = std::make_shared<double>(1e-9);
+  cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
+  cmd->add_flag("--json", *json, "print the generation report as JSON");
+  cmd->add_flag("--check", *check, "compare DIR's headers with a fresh generation instead of writing");
+  cmd->add_option("--tolerance", *tolerance, "--check: relative tolerance on numbers (docs/codegen.md)");
+  cmd->add_flag("--no-full", *no_full, "skip the full-shape headers (full/)");
+  cmd->add_flag("--allow-unobservable", *allow,
+                "emit sensor sets with rank(H U_1) < r marked observable = false instead of failing");
+  cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)");
+  cmd->callback([=] {
+    codegen::GenerateOptions options;
+    options.allow_unobservable = *allow;
+    options.full_shape = !*no_full;
+    options.lambda = *lambda;
+    options.progress = [](std::string_view stage, double fraction) {
+      progress(std::string(stage) + (fraction > 0 && fraction < 1 ? " " + std::to_string(static_cast<int>(100 * fraction)) + "%" : ""));
+    };
+    const codegen::GeneratedRobot g = codegen::generate(*robot_file, options);
+    const std::vector<codegen::EmittedFile> files = codegen::emit_headers(g, options.full_shape);
+    progress("");
+    if (*check) {
+      bool current = true;
+      for (const auto& f : files) {
+        const std::filesystem::path target = std::filesystem::path(*out) / f.path;
+        std::ifstream in(target, std::ios::binary);
+        if (!in) {
+          std::cout << target.string() << ": missing\n";
+          current = false;
+          continue;
+        }
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        const codegen::TextComparison c = codegen::compare_generated(text, f.text, *tolerance, 0.0);
+        if (!c.same) {
+          std::cout << target.string() << ": differs: " << c.first_difference << "\n";
+          current = false;
+        }
+      }
+      if (!current) throw codegen::GenerateError("generated headers under '" + *out + "' are not current; update with `proprio generate " + *robot_file + " --out " + *out + "`");
+      std::cout << files.size() << " headers under " << *out << " are current\n";
+      return;
+    }
+    const auto written = codegen::write_files(files, *out);
+    if (*json) {
+      std::cout << codegen::generation_report_json(g) << "\n";
+      return;
+    }
+    for (const auto& c : g.cases)
+      std::cout << c.model.name << ": r = " << c.model.r << ", H U_1 rank " << c.observability.hu1_rank
+                << (c.observability.observable() ? "" : " (NOT observable)") << ", lambda " << c.lambda
+                << (c.steady_state_gain.size() ? "" : ", no steady-state gain (DARE did not settle)") << "\n";
+    std::cout << "wrote " << written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
+  });
+}
+
+}  // namespace proprio::cli

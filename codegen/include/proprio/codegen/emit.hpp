@@ -1,0 +1,159 @@
+#pragma once
+// Code generation (issue 5, MATH.md §3–§8): robot file -> mesh -> FEM -> reduced model per contact
+// case -> IMU plates -> everything the online side needs, as fixed-size C++ types.
+//
+// Two steps, kept apart so that tests can check the numbers before any text is written:
+//  - generate(): the numbers (per case: the §4 PMI matrices, H U_1, the observability report of
+//    §7, the static least-squares gain of (3.4), the projection gain of (3.5), output-node rows
+//    of U_1 and Phi = K^-1 A_e, the steady-state Kalman gain for the default noise; per robot:
+//    the transfer matrices of §8 between every pair of cases);
+//  - emit_headers(): the text of the headers under proprio/robots/<robot>/ (layout, banner,
+//    sign conventions and determinism: docs/codegen.md).
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/reduce.hpp"
+#include "proprio/codegen/robot.hpp"
+#include "proprio/codegen/sensors.hpp"
+
+namespace proprio::codegen {
+
+/// Generation refused: an unobservable sensor configuration (MATH.md §7), a case name that is
+/// not a usable C++ identifier, an output directory that cannot be written, non-finite numbers.
+class GenerateError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// The default noise the generated steady-state Kalman gain and static gain are computed for
+/// (docs/codegen.md, "Default noise"). Physical scales, not tuning knobs:
+///  - IMU orientation noise sigma_theta maps to relative-displacement noise sigma_theta * size of
+///    the IMU's plate (MATH.md §6); the gyro's rate noise maps the same way to relative velocity;
+///  - the force scale f0_k of each force component is the force that moves the farthest-moving
+///    node by `force_scale_fraction` of the robot's length L (the largest distance of a node from
+///    the clamped nodes' centroid): f0_k = fraction * L / max_node |Phi(node, k)|, Phi = K^-1 A_e;
+///  - the force random walk (MATH.md §4) moves by `force_walk_fraction` f0_k per step:
+///    C_f = diag((force_walk_fraction f0_k)^2);
+///  - Q_z absorbs model error: `process_fraction` of the static response's scale s_i =
+///    max_k |(Kr^-1 Br_f)_ik| f0_k on xi, times omega_1 (lowest reduced natural frequency, rad/s)
+///    on xi'.
+struct DefaultNoise {
+  double orientation_std_rad = 0.0087;  ///< 0.5 degree tilt (accelerometer-fused orientation)
+  double rate_std_rad_s = 0.005;        ///< gyro rate noise (MPU-9250 class, ~1 kHz bandwidth)
+  double force_scale_fraction = 0.05;   ///< f0: 5% of the robot's length at the farthest node
+  double force_walk_fraction = 0.05;    ///< C_f per step, relative to f0
+  double process_fraction = 1e-3;       ///< Q_z, relative to the static response
+};
+
+struct GenerateOptions {
+  /// lambda of (3.4); empty: the Gaussian-prior default lambda = r / E_0 (docs/codegen.md), E_0
+  /// the mean of xi_k^T Kr xi_k over the static responses xi_k = Kr^-1 Br_f e_k f0_k.
+  std::optional<double> lambda;
+  /// false (default): a case whose H U_1 lacks full column rank r makes generate() throw with the
+  /// observability report. true: generate anyway and mark the sensor-set type
+  /// `observable = false`, so that the engine's compile-time check fires where it is used.
+  bool allow_unobservable = false;
+  /// Also emit full/<case>.hpp (all n rows of U_1 and Phi) and full/mesh.hpp.
+  bool full_shape = true;
+  bool compute_errors = false;  ///< a-posteriori reduction errors (slow; reported in the JSON)
+  DefaultNoise noise;
+  /// Reduction options; empty: the robot file's `reduction:` block.
+  std::optional<RobotReductionOptions> reduction;
+  ProgressCallback progress;
+};
+
+/// A named node whose displacement the generated models report (U1_out, Phi_out rows).
+struct OutputNode {
+  std::string name;  ///< "imu0.i", "imu0.j", "imu0.k" (plate nodes), "seg3.centre", ...
+  int node = -1;     ///< mesh node index
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+};
+
+/// Everything generated for one contact case (all matrices dense, as emitted).
+struct GeneratedCase {
+  ReducedModel model;
+  ReducedDiscreteModel discrete;    ///< A1, Af, Ap (MATH.md §4)
+  Eigen::MatrixXd HU1;              ///< 6m x r
+  Eigen::MatrixXd HU2;              ///< 6m x extra: truncation term of R_eff (MATH.md §6)
+  ObservabilityReport observability;
+  Eigen::MatrixXd Phi;              ///< n x q, K^-1 A_e (MATH.md §5)
+  Eigen::MatrixXd projection_gain;  ///< q x r, (Phi^T Phi)^-1 Phi^T U_1 (3.5)
+  Eigen::MatrixXd U1_out;           ///< 3 outputs x r
+  Eigen::MatrixXd Phi_out;          ///< 3 outputs x q
+  Eigen::VectorXd force_scale;      ///< f0_k, N (DefaultNoise)
+  double lambda = 0.0;              ///< of (3.4)
+  Eigen::VectorXd R_diagonal;       ///< default measurement noise, (rates ? 12 : 6) m
+  Eigen::VectorXd Qz_diagonal;      ///< 2r
+  Eigen::VectorXd Cf_diagonal;      ///< q
+  Eigen::MatrixXd static_gain;      ///< r x 6m: (U_1^T H^T R^-1 H U_1 + lambda Kr)^-1 U_1^T H^T R^-1 (3.4)
+  Eigen::MatrixXd steady_state_gain;  ///< (2r + q) x ny, empty when the DARE did not settle
+  double dare_residual = 0.0;
+  double lowest_frequency_hz = 0.0;   ///< of the reduced model (Kr, Mr)
+  ReductionErrors errors;             ///< zeros unless GenerateOptions::compute_errors
+};
+
+struct GeneratedRobot {
+  RobotSpec robot;
+  std::string source_name;  ///< file name of the robot file (no directory: output independent of the cwd)
+  std::string source_hash;  ///< FNV-1a 64 of the robot file's bytes, "fnv1a64:0123456789abcdef"
+  int n = 0;                ///< free dofs
+  double length = 0.0;      ///< L of DefaultNoise
+  bool rates = true;        ///< gyro-rate rows in the measurement vector
+  std::vector<ImuPlate> plates;
+  bool placed = false;      ///< plates chosen by place_imus (`sensors: {place: M}`)
+  double placement_sigma_min = 0.0;
+  std::vector<OutputNode> outputs;
+  std::vector<GeneratedCase> cases;
+  /// transfer[j][i] = T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (r_j x r_i), MATH.md §8.
+  std::vector<std::vector<Eigen::MatrixXd>> transfer;
+  Eigen::Matrix3Xd nodes;            ///< mesh node coordinates (for full/mesh.hpp)
+  std::vector<int> global_of_free;   ///< free dof i is global dof 3 node + c
+  DefaultNoise noise;
+};
+
+/// Run the whole pipeline on a robot file (its bytes are hashed into the banner).
+GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options = {});
+/// Same on an already loaded robot and its assembled model; `source_bytes` is what is hashed.
+GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::string_view source_bytes,
+                        const GenerateOptions& options = {});
+
+/// One emitted file, path relative to the output directory (proprio/robots/<robot>/...).
+struct EmittedFile {
+  std::filesystem::path path;
+  std::string text;
+};
+/// The headers (docs/codegen.md): <robot>.hpp (everything for the loop), info.hpp, one
+/// <case>.hpp per contact case (model type and sensor-set type), cases.hpp (case list with the
+/// transfer matrices), and with `full_shape` full/mesh.hpp and full/<case>.hpp. Deterministic:
+/// the same GeneratedRobot gives the same bytes.
+std::vector<EmittedFile> emit_headers(const GeneratedRobot& robot, bool full_shape = true);
+
+/// Write the files under `out_dir` (directories created). Returns the paths written.
+std::vector<std::filesystem::path> write_files(const std::vector<EmittedFile>& files,
+                                               const std::filesystem::path& out_dir);
+
+/// `proprio generate --json`: robot, source, per case r, observability, gains' status.
+std::string generation_report_json(const GeneratedRobot& robot, int indent = 2);
+
+/// FNV-1a, 64 bit, of a byte string (the source hash of the banner).
+std::uint64_t fnv1a64(std::string_view bytes);
+
+/// Numerical comparison of two generated texts: they must have the same tokens, except that
+/// numbers may differ by at most `relative_tolerance` * max(|a|, |b|, `absolute_floor`).
+struct TextComparison {
+  bool same = true;
+  double max_relative_difference = 0.0;
+  std::string first_difference;  ///< "line L: 'x' vs 'y'" (empty if same)
+};
+TextComparison compare_generated(std::string_view a, std::string_view b, double relative_tolerance,
+                                 double absolute_floor);
+
+}  // namespace proprio::codegen

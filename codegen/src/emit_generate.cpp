@@ -1,0 +1,328 @@
+// generate(): the numbers behind the generated headers (MATH.md §3–§8). Choices (output nodes,
+// default noise, default lambda) are documented in emit.hpp and docs/codegen.md.
+#include <Eigen/Cholesky>
+#include <Eigen/CholmodSupport>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <sstream>
+
+#include "proprio/codegen/emit.hpp"
+#include "proprio/codegen/mesh.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
+
+namespace proprio::codegen {
+namespace {
+
+void report(const GenerateOptions& o, std::string_view stage, double fraction) {
+  if (o.progress) o.progress(stage, fraction);
+}
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+// C++ keywords and the names the generated namespace uses itself (docs/codegen.md).
+const std::set<std::string>& reserved_names() {
+  static const std::set<std::string> names = {
+      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break", "case",
+      "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept", "const", "consteval",
+      "constexpr", "constinit", "const_cast", "continue", "co_await", "co_return", "co_yield", "decltype",
+      "default", "delete", "do", "double", "dynamic_cast", "else", "enum", "explicit", "export", "extern",
+      "false", "float", "for", "friend", "goto", "if", "inline", "int", "long", "mutable", "namespace", "new",
+      "noexcept", "not", "not_eq", "nullptr", "operator", "or", "or_eq", "private", "protected", "public",
+      "register", "reinterpret_cast", "requires", "return", "short", "signed", "sizeof", "static",
+      "static_assert", "static_cast", "struct", "switch", "template", "this", "thread_local", "throw", "true",
+      "try", "typedef", "typeid", "typename", "union", "unsigned", "using", "virtual", "void", "volatile",
+      "wchar_t", "while", "xor", "xor_eq",
+      // used by the generated code in the robot's namespace
+      "cases", "info", "detail", "full", "mesh", "Eigen", "std", "proprio"};
+  return names;
+}
+
+void check_names(const RobotSpec& robot, const std::vector<ReducedModel>& models) {
+  auto bad = [](const std::string& what, const std::string& name, const std::string& why) {
+    throw GenerateError(what + " '" + name + "' cannot name generated C++ code: " + why +
+                        " (docs/codegen.md, \"Names\")");
+  };
+  if (!is_identifier(robot.name)) bad("robot", robot.name, "not a C++ identifier");
+  if (reserved_names().count(robot.name)) bad("robot", robot.name, "a C++ keyword or a reserved name");
+  std::set<std::string> seen;
+  for (const auto& m : models) {
+    if (!is_identifier(m.name)) bad("contact case", m.name, "not a C++ identifier ([A-Za-z_][A-Za-z0-9_]*)");
+    if (reserved_names().count(m.name)) bad("contact case", m.name, "a C++ keyword or a reserved name");
+    if (m.name.size() >= 2 && m.name[0] == '_' && m.name[1] == '_') bad("contact case", m.name, "names starting with __ are reserved");
+    seen.insert(m.name);
+  }
+  for (const auto& m : models)
+    if (seen.count(m.name + "_sensors")) bad("contact case", m.name + "_sensors", "collides with the sensor-set type of case '" + m.name + "'");
+}
+
+std::string read_bytes(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw GenerateError("cannot read robot file '" + file.string() + "'");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string hex64(std::uint64_t v) {
+  static const char* digits = "0123456789abcdef";
+  std::string s(16, '0');
+  for (int i = 15; i >= 0; --i, v >>= 4) s[static_cast<std::size_t>(i)] = digits[v & 0xf];
+  return s;
+}
+
+void require_finite(const Eigen::MatrixXd& m, const std::string& what) {
+  if (!m.allFinite()) throw GenerateError(what + " has non-finite entries; nothing was generated");
+}
+
+// Largest distance of a node from the clamped nodes' centroid: the robot's length L.
+double robot_length(const FemModel& model) {
+  const auto& X = model.mesh.nodes;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int n : model.clamped_nodes) c += X.col(n);
+  if (!model.clamped_nodes.empty()) c /= static_cast<double>(model.clamped_nodes.size());
+  return (X.colwise() - c).colwise().norm().maxCoeff();
+}
+
+// Output nodes: each IMU's plate nodes (i, j, k), then per contact case the free node nearest
+// the centroid of its group's nodes ("<case>.centre"; ties to the lower index).
+std::vector<OutputNode> choose_outputs(const FemModel& model, const std::vector<ImuPlate>& plates) {
+  const auto& X = model.mesh.nodes;
+  std::vector<OutputNode> out;
+  const char* tag[3] = {".i", ".j", ".k"};
+  for (const auto& p : plates)
+    for (int a = 0; a < 3; ++a) out.push_back({p.name + tag[a], p.nodes[static_cast<std::size_t>(a)], X.col(p.nodes[static_cast<std::size_t>(a)])});
+  for (const auto& g : model.contacts) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int n : g.nodes) c += X.col(n);
+    c /= static_cast<double>(std::max<std::size_t>(g.nodes.size(), 1));
+    int best = -1;
+    double bd = 0.0;
+    for (int n = 0; n < model.mesh.node_count(); ++n) {
+      if (model.free_of_global[static_cast<std::size_t>(3 * n)] < 0) continue;
+      const double d = (X.col(n) - c).squaredNorm();
+      if (best < 0 || d < bd) best = n, bd = d;
+    }
+    if (best < 0) throw GenerateError("contact case '" + g.name + "': the model has no free node");
+    out.push_back({g.name + ".centre", best, X.col(best)});
+  }
+  return out;
+}
+
+// Rows 3 o + c of the output: free dof of (node, c), zero row when clamped.
+Eigen::MatrixXd output_rows(const FemModel& model, const std::vector<OutputNode>& outputs, const Eigen::MatrixXd& V) {
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(outputs.size()), V.cols());
+  for (std::size_t o = 0; o < outputs.size(); ++o)
+    for (int c = 0; c < 3; ++c) {
+      const int f = model.free_of_global[static_cast<std::size_t>(3 * outputs[o].node + c)];
+      if (f >= 0) R.row(static_cast<Eigen::Index>(3 * o) + c) = V.row(f);
+    }
+  return R;
+}
+
+// Default noise, lambda, static gain and steady-state Kalman gain of one case (docs/codegen.md).
+void estimator_defaults(const GeneratedRobot& g, const FemModel& model, const GenerateOptions& o, GeneratedCase& c) {
+  const ReducedModel& m = c.model;
+  const Eigen::Index r = m.r, q = m.force_inputs;
+  const DefaultNoise& dn = o.noise;
+  // Force scale f0_k: moves the farthest-moving node by force_scale_fraction * L.
+  c.force_scale.resize(q);
+  for (Eigen::Index k = 0; k < q; ++k) {
+    double dmax = 0.0;
+    for (int node = 0; node < model.mesh.node_count(); ++node) {
+      Eigen::Vector3d u = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 3; ++a) {
+        const int f = model.free_of_global[static_cast<std::size_t>(3 * node + a)];
+        if (f >= 0) u(a) = c.Phi(f, k);
+      }
+      dmax = std::max(dmax, u.norm());
+    }
+    if (!(dmax > 0.0)) throw GenerateError("contact case '" + m.name + "': force component " + std::to_string(k) + " moves no node (K^-1 A_e column is zero)");
+    c.force_scale(k) = dn.force_scale_fraction * g.length / dmax;
+  }
+  const Eigen::LLT<Eigen::MatrixXd> kr(m.Kr);
+  if (kr.info() != Eigen::Success) throw GenerateError("contact case '" + m.name + "': Kr is not positive definite");
+  const Eigen::MatrixXd S = kr.solve(m.Br_f) * c.force_scale.asDiagonal();  // static responses, r x q
+  Eigen::VectorXd s = S.cwiseAbs().rowwise().maxCoeff();
+  s = s.cwiseMax(1e-12 * s.maxCoeff());
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ev(m.Kr, m.Mr, Eigen::EigenvaluesOnly);
+  const double omega1 = std::sqrt(std::max(ev.eigenvalues()(0), 0.0));
+  c.lowest_frequency_hz = omega1 / (2.0 * M_PI);
+  c.Qz_diagonal.resize(2 * r);
+  c.Qz_diagonal.head(r) = (dn.process_fraction * omega1 * s).array().square();
+  c.Qz_diagonal.tail(r) = (dn.process_fraction * s).array().square();
+  c.Cf_diagonal = (dn.force_walk_fraction * c.force_scale).array().square();
+  // R: per IMU, sigma_theta * plate size on displacements, sigma_omega * plate size on rates;
+  // rows as in include/proprio/sensors.hpp: [velocities of all IMUs; displacements of all IMUs].
+  const Eigen::Index m6 = c.HU1.rows();
+  Eigen::VectorXd rd(m6), rv(m6);
+  for (std::size_t i = 0; i < g.plates.size(); ++i) {
+    rd.segment<6>(static_cast<Eigen::Index>(6 * i)).setConstant(std::pow(dn.orientation_std_rad * g.plates[i].size(), 2));
+    rv.segment<6>(static_cast<Eigen::Index>(6 * i)).setConstant(std::pow(dn.rate_std_rad_s * g.plates[i].size(), 2));
+  }
+  c.R_diagonal.resize(g.rates ? 2 * m6 : m6);
+  if (g.rates) c.R_diagonal << rv, rd;
+  else c.R_diagonal = rd;
+  // lambda of (3.4): Gaussian prior xi ~ N(0, (E_0 / r) Kr^-1), E_0 = mean_k xi_k^T Kr xi_k.
+  if (o.lambda) {
+    if (!(*o.lambda >= 0.0) || !std::isfinite(*o.lambda)) throw GenerateError("lambda must be finite and >= 0");
+    c.lambda = *o.lambda;
+  } else {
+    const double E0 = (S.transpose() * m.Kr * S).diagonal().mean();
+    c.lambda = static_cast<double>(r) / E0;
+  }
+  // Static gain (3.4): (U_1^T H^T R^-1 H U_1 + lambda Kr)^-1 U_1^T H^T R^-1 on the displacement rows.
+  const Eigen::MatrixXd RiH = rd.cwiseInverse().asDiagonal() * c.HU1;
+  const Eigen::LLT<Eigen::MatrixXd> normal(c.HU1.transpose() * RiH + c.lambda * m.Kr);
+  if (normal.info() != Eigen::Success)
+    throw GenerateError("contact case '" + m.name + "': the static least-squares normal matrix is singular (H U_1 rank " +
+                        std::to_string(c.observability.hu1_rank) + " of r = " + std::to_string(r) + " with lambda = 0)");
+  c.static_gain = normal.solve(RiH.transpose());
+  // Steady-state Kalman gain (MATH.md §4) from the online DARE solver.
+  const Eigen::Index z = 2 * r, x = z + q;
+  Eigen::MatrixXd F = Eigen::MatrixXd::Identity(x, x);
+  F.topLeftCorner(z, z) = c.discrete.A1;
+  F.topRightCorner(z, q) = c.discrete.Af;
+  Eigen::MatrixXd Hx = Eigen::MatrixXd::Zero(c.R_diagonal.size(), x);
+  if (g.rates) {
+    Hx.block(0, 0, m6, r) = c.HU1;
+    Hx.block(m6, r, m6, r) = c.HU1;
+  } else {
+    Hx.block(0, r, m6, r) = c.HU1;
+  }
+  Eigen::MatrixXd Qw = Eigen::MatrixXd::Zero(x, x);
+  Qw.diagonal() << c.Qz_diagonal, c.Cf_diagonal;
+  const Eigen::MatrixXd R = c.R_diagonal.asDiagonal();
+  const DareSolution dare = solve_filter_dare(F, Hx, Qw, R);
+  c.dare_residual = dare.residual;
+  if (dare.status == Status::ok) c.steady_state_gain = dare.K;
+}
+
+}  // namespace
+
+std::uint64_t fnv1a64(std::string_view bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char b : bytes) {
+    h ^= b;
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options) {
+  const std::string bytes = read_bytes(robot_file);
+  report(options, "reading " + robot_file.filename().string(), 0.0);
+  const RobotSpec robot = load_robot(robot_file);
+  report(options, "meshing " + robot.name, 0.0);
+  const Mesh mesh = make_mesh(robot);
+  report(options, "assembling " + robot.name, 0.0);
+  const FemModel model = assemble(robot, mesh);
+  GeneratedRobot g = generate(robot, model, bytes, options);
+  g.source_name = robot_file.filename().string();
+  return g;
+}
+
+GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::string_view source_bytes,
+                        const GenerateOptions& options) {
+  GeneratedRobot g;
+  g.robot = robot;
+  g.source_name = robot.source.empty() ? robot.name + ".yaml" : robot.source.filename().string();
+  g.source_hash = "fnv1a64:" + hex64(fnv1a64(source_bytes));
+  g.n = model.n();
+  g.noise = options.noise;
+  g.nodes = model.mesh.nodes;
+  g.global_of_free = model.global_of_free;
+  g.length = robot_length(model);
+  if (robot.sensors.imus.empty() && !robot.sensors.place)
+    throw GenerateError("robot '" + robot.name + "' has no IMUs: give sensors.imus or sensors.place (docs/robot-file.md)");
+
+  // 1. Reduction of every contact case (MATH.md §3).
+  RobotReductionOptions ro = options.reduction ? *options.reduction : robot_reduction_options(robot);
+  ro.compute_errors = options.compute_errors;
+  if (ro.robot.empty()) ro.robot = robot.name;
+  const ReductionResult reduced = reduce_robot(model, ro, [&](std::string_view stage, double f) { report(options, stage, f); });
+  check_names(robot, reduced.models);
+  std::vector<ReducedDiscreteModel> discrete;
+  for (const auto& m : reduced.models) discrete.push_back(discretize(m));
+
+  // 2. IMU plates: fixed sites, or placement over all cases (MATH.md §7).
+  if (robot.sensors.place) {
+    report(options, "placing " + std::to_string(*robot.sensors.place) + " IMUs", 0.0);
+    std::vector<PlacementCase> pc;
+    for (std::size_t i = 0; i < reduced.models.size(); ++i) pc.push_back({reduced.models[i].U1, discrete[i].A1});
+    const Placement placement = place_imus(model, pc, *robot.sensors.place, surface_candidates(model), g.rates);
+    g.plates = placement.plates;
+    g.placed = true;
+    g.placement_sigma_min = placement.sigma_min;
+  } else {
+    for (const auto& imu : robot.sensors.imus) g.plates.push_back(make_plate(model, imu.name, imu.at));
+  }
+  if (g.plates.size() > 32) throw GenerateError("at most 32 IMUs per sensor set (the online IMU mask is 32 bits)");
+  const SparseMatrix H = imu_measurement_matrix(model, g.plates);
+  g.outputs = choose_outputs(model, g.plates);
+
+  // 3. K^-1 A_e for every case with one CHOLMOD factor of K (MATH.md §5, eq. 3.5).
+  report(options, "factoring K", 0.0);
+  Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> Kf;
+  Kf.compute(model.K);
+  if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD could not factor K (not positive definite?)");
+
+  // 4. Per case.
+  std::string unobservable;
+  for (std::size_t i = 0; i < reduced.models.size(); ++i) {
+    report(options, "case " + reduced.models[i].name, static_cast<double>(i) / static_cast<double>(reduced.models.size()));
+    GeneratedCase c;
+    c.model = reduced.models[i];
+    c.discrete = discrete[i];
+    c.HU1 = H * c.model.U1;
+    c.HU2 = H * c.model.U2;
+    c.observability = analyze_observability(c.HU1, c.discrete.A1, c.discrete.Af, g.rates);
+    if (!c.observability.observable() && unobservable.empty())
+      unobservable = "contact case '" + c.model.name + "': " + c.observability.describe();
+    const int ci = model.contact_index(c.model.name);
+    const Eigen::MatrixXd Ae = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(ci)].A_e);
+    c.Phi = Kf.solve(Ae);
+    if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD solve K^-1 A_e failed for case '" + c.model.name + "'");
+    // (3.5): f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, as a least-squares solve (QR) for stability.
+    c.projection_gain = c.Phi.colPivHouseholderQr().solve(c.model.U1);
+    c.U1_out = output_rows(model, g.outputs, c.model.U1);
+    c.Phi_out = output_rows(model, g.outputs, c.Phi);
+    estimator_defaults(g, model, options, c);
+    if (!reduced.cases.empty() && i < reduced.cases.size()) c.errors = reduced.cases[i].errors;
+    for (const auto* mm : {&c.discrete.A1, &c.discrete.Af, &c.discrete.Ap, &c.HU1, &c.projection_gain, &c.static_gain})
+      require_finite(*mm, "case '" + c.model.name + "'");
+    g.cases.push_back(std::move(c));
+  }
+  if (!unobservable.empty() && !options.allow_unobservable) {
+    std::ostringstream s;
+    s << "unobservable sensor configuration (MATH.md §7): " << unobservable << ". Robot '" << robot.name << "' has "
+      << g.plates.size() << " IMU(s); each IMU measures a rigid plate rotation, at most 3 independent displacements, so r = "
+      << g.cases.front().model.r << " needs at least " << (g.cases.front().model.r + 2) / 3
+      << " IMUs. Add IMUs (sensors.imus or sensors.place), lower reduction.max_order, or pass --allow-unobservable to "
+         "emit sensor sets marked `observable = false` (the estimator then refuses them at compile time).";
+    throw GenerateError(s.str());
+  }
+
+  // 5. Transfer matrices T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (MATH.md §8).
+  report(options, "transfer matrices", 0.0);
+  const std::size_t N = g.cases.size();
+  std::vector<Eigen::MatrixXd> MU(N);
+  for (std::size_t i = 0; i < N; ++i) MU[i] = model.M * g.cases[i].model.U1;
+  g.transfer.assign(N, std::vector<Eigen::MatrixXd>(N));
+  for (std::size_t j = 0; j < N; ++j) {
+    const Eigen::LLT<Eigen::MatrixXd> mr(g.cases[j].model.Mr);
+    if (mr.info() != Eigen::Success) throw GenerateError("case '" + g.cases[j].model.name + "': Mr is not positive definite");
+    for (std::size_t i = 0; i < N; ++i)
+      g.transfer[j][i] = (i == j) ? Eigen::MatrixXd::Identity(g.cases[j].model.r, g.cases[j].model.r)
+                                  : Eigen::MatrixXd(mr.solve(g.cases[j].model.U1.transpose() * MU[i]));
+  }
+  report(options, "", 1.0);
+  return g;
+}
+
+}  // namespace proprio::codegen

@@ -1,0 +1,62 @@
+# Generated code (issue 5, docs/codegen.md). Label "generated".
+#  - proprio_generate() at build time on small robots (data/), used by model_test;
+#  - every header of the committed generated/ and of the build-time robots compiles alone with
+#    -Wall -Wextra -Wpedantic -Werror (one translation unit per header);
+#  - an unobservable sensor set is refused at compile time (unobservable_ko.cpp);
+#  - the committed generated/ is current (`proprio generate --check`, tolerance in docs/codegen.md).
+if(NOT TARGET proprio_cli)
+  return()
+endif()
+
+proprio_generate(TARGET proprio_generated_tiny ROBOT data/tiny.yaml)
+proprio_generate(TARGET proprio_generated_tiny_one_imu ROBOT data/tiny_one_imu.yaml NO_FULL ALLOW_UNOBSERVABLE)
+
+proprio_add_gtest(generated_model_test model_test.cpp LIBS proprio_codegen proprio_generated_tiny LABELS generated)
+target_compile_definitions(generated_model_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# The committed bar and PneuNet headers (generated/): tested when present.
+if(EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/bar/bar.hpp AND EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/pneunet/pneunet.hpp)
+  target_compile_definitions(generated_model_test PRIVATE PROPRIO_HAVE_COMMITTED_ROBOTS=1)
+endif()
+
+# ---- each header alone ---------------------------------------------------------------------------
+file(GLOB_RECURSE committed RELATIVE ${PROJECT_SOURCE_DIR}/generated CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/generated/proprio/robots/*.hpp)
+set(tiny_headers tiny.hpp info.hpp cases.hpp mid.hpp tip.hpp full/mesh.hpp full/mid.hpp full/tip.hpp)
+set(alone_sources "")
+foreach(h IN LISTS committed)
+  list(APPEND alone_headers ${h})
+endforeach()
+foreach(h IN LISTS tiny_headers)
+  list(APPEND alone_headers proprio/robots/tiny/${h})
+endforeach()
+foreach(h IN LISTS alone_headers)
+  string(MAKE_C_IDENTIFIER ${h} id)
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/alone/${id}.cpp)
+  file(CONFIGURE OUTPUT ${src} CONTENT "#include \"${h}\"\n" @ONLY)
+  list(APPEND alone_sources ${src})
+endforeach()
+add_library(generated_headers_alone OBJECT EXCLUDE_FROM_ALL ${alone_sources})
+target_link_libraries(generated_headers_alone PRIVATE proprio::proprio proprio_generated_tiny)
+target_compile_options(generated_headers_alone PRIVATE -Wall -Wextra -Wpedantic -Werror)
+add_test(NAME generated.headers_compile_alone
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target generated_headers_alone)
+set_tests_properties(generated.headers_compile_alone PROPERTIES LABELS generated TIMEOUT 900)
+
+# ---- an unobservable sensor set does not compile ---------------------------------------------------
+add_executable(generated_unobservable_ko EXCLUDE_FROM_ALL unobservable_ko.cpp)
+target_link_libraries(generated_unobservable_ko PRIVATE proprio::proprio proprio_generated_tiny_one_imu)
+add_test(NAME generated.unobservable_sensor_set_refused
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target generated_unobservable_ko)
+set_tests_properties(generated.unobservable_sensor_set_refused PROPERTIES LABELS generated TIMEOUT 600
+  PASS_REGULAR_EXPRESSION "this sensor set is marked unobservable by the generator")
+
+# ---- the committed generated/ is current -----------------------------------------------------------
+foreach(robot bar pneunet)
+  if(NOT EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/${robot}/${robot}.hpp)
+    continue()
+  endif()
+  add_test(NAME generated.committed_${robot}_is_current
+    COMMAND proprio_cli generate ${PROJECT_SOURCE_DIR}/examples/robots/${robot}.yaml
+            --out ${PROJECT_SOURCE_DIR}/generated --check)
+  set_tests_properties(generated.committed_${robot}_is_current PROPERTIES LABELS generated TIMEOUT 600)
+endforeach()
