@@ -20,6 +20,7 @@ if(PROPRIO_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
+include(ProprioGenerate)  # proprio_generate(): generated model headers at build time (docs/codegen.md)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -62,5 +63,5 @@ configure_package_config_file(cmake/proprioConfig.cmake.in
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/proprio)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/proprioConfigVersion.cmake
   COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/proprioConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/proprioConfigVersion.cmake
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/proprioConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/proprioConfigVersion.cmake cmake/ProprioGenerate.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/proprio)

@@ -21,6 +21,7 @@ void add_export_command(CLI::App& app);
 void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
+void add_generate_command(CLI::App& app);
 
 /// Robot file -> mesh -> clamped FEM model, with progress on stderr.
 codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out = nullptr);
