@@ -1,4 +1,5 @@
 // proprio generate ROBOT.yaml --out DIR [--json] [--check] [--no-full] [--lambda L] [--allow-unobservable]
+//                  [--route R] [--ritz-tolerance T]
 // Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
 // nothing is written: the headers under DIR are compared numerically with a fresh generation
 // (exit status 1 and the first difference when they are not current).
@@ -22,6 +23,8 @@ void add_generate_command(CLI::App& app) {
   auto allow = std::make_shared<bool>(false);
   auto lambda = std::make_shared<std::optional<double>>();
   auto tolerance = std::make_shared<double>(1e-9);
+  auto route = std::make_shared<std::string>();
+  auto ritz_tolerance = std::make_shared<std::optional<double>>();
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
   cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
   cmd->add_flag("--json", *json, "print the generation report as JSON");
@@ -31,8 +34,12 @@ void add_generate_command(CLI::App& app) {
   cmd->add_flag("--allow-unobservable", *allow,
                 "emit sensor sets with rank(H U_1) < r marked observable = false instead of failing");
   cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)");
+  cmd->add_option("--route", *route, "reduction route: auto | dense | ritz (docs/reduction.md)");
+  cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted");
   cmd->callback([=] {
     codegen::GenerateOptions options;
+    if (!route->empty()) options.route = codegen::parse_route(*route);
+    options.ritz_tolerance = *ritz_tolerance;
     options.allow_unobservable = *allow;
     options.full_shape = !*no_full;
     options.lambda = *lambda;

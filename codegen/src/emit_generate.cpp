@@ -244,6 +244,8 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   // 1. Reduction of every contact case (MATH.md §3).
   RobotReductionOptions ro = options.reduction ? *options.reduction : robot_reduction_options(robot);
   ro.compute_errors = options.compute_errors;
+  if (options.route) ro.reduction.route = *options.route;
+  if (options.ritz_tolerance) ro.reduction.ritz_tolerance = *options.ritz_tolerance;
   if (ro.robot.empty()) ro.robot = robot.name;
   const ReductionResult reduced = reduce_robot(model, ro, [&](std::string_view stage, double f) { report(options, stage, f); });
   check_names(robot, reduced.models);

@@ -67,6 +67,10 @@ struct GenerateOptions {
   DefaultNoise noise;
   /// Reduction options; empty: the robot file's `reduction:` block.
   std::optional<RobotReductionOptions> reduction;
+  /// Overrides of the reduction route and of the Ritz route's convergence tolerance
+  /// (ReductionOptions::ritz_tolerance), applied on top of `reduction` or the robot file's.
+  std::optional<ReductionRoute> route;
+  std::optional<double> ritz_tolerance;
   ProgressCallback progress;
 };
 
