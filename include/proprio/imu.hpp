@@ -6,7 +6,7 @@
 // rest (world frame).
 //
 // Orientation: a complementary filter on the unit quaternion (Mahony's, proportional term):
-// the gyro is integrated exactly over each sample (q <- q * exp(omega dt / 2)) and the tilt is
+// the gyro is integrated exactly over each sample (q <- q * exp(omega dt / 2)), then the tilt is
 // pulled toward the accelerometer's gravity direction with gain tilt_gain (1/s), only while
 // | |a| - g | < accel_tolerance * g (the thesis's "acceleration small enough").
 // WHAT IT CANNOT SEE: rotation about the gravity axis (heading / yaw, world z). The accelerometer
@@ -72,15 +72,17 @@ class ImuAttitudeFilter {
     if (status_ != Status::ok) return Status::not_initialized;
     if (!s.accel.allFinite() || !s.gyro.allFinite() || !std::isfinite(dt)) return Status::rejected_nan;
     if (!(dt > 0.0)) return Status::invalid_argument;
-    Eigen::Vector3d omega = s.gyro;
+    // predict with the gyro, then correct the tilt with the accelerometer sample of the same
+    // instant (correcting before integrating would lag the estimate by one sample's rotation)
+    const double angle = s.gyro.norm() * dt;
+    if (angle > 0.0) q_ = q_ * Eigen::Quaterniond(Eigen::AngleAxisd(angle, s.gyro.normalized()));
     const double an = s.accel.norm();
     if (an > 0.0 && std::abs(an - opt_.gravity) < opt_.accel_tolerance * opt_.gravity) {
       const Eigen::Vector3d up_meas = s.accel / an;                                  // body frame
       const Eigen::Vector3d up_est = q_.conjugate() * Eigen::Vector3d::UnitZ();      // body frame
-      omega += opt_.tilt_gain * up_meas.cross(up_est);  // has no component about gravity (yaw)
+      const Eigen::Vector3d corr = opt_.tilt_gain * dt * up_meas.cross(up_est);     // no component about gravity (yaw)
+      if (corr.norm() > 0.0) q_ = q_ * Eigen::Quaterniond(Eigen::AngleAxisd(corr.norm(), corr.normalized()));
     }
-    const double angle = omega.norm() * dt;
-    if (angle > 0.0) q_ = q_ * Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega.normalized()));
     q_.normalize();
     return Status::ok;
   }

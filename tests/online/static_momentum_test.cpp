@@ -5,6 +5,7 @@
 #include "helpers.hpp"
 #include "models/chain.hpp"
 #include "models/oscillator.hpp"
+#include "models/synthetic.hpp"
 #include "proprio/estimator.hpp"
 
 using namespace proprio;

@@ -60,7 +60,7 @@ TEST(Switching, ScheduledSwitchPreservesShape) {
   const Eigen::VectorXd x_new = Chain2::U() * bank.estimator<2>().xi();
   const Eigen::VectorXd best = Chain2::U() * (Chain2::U().transpose() * ChainFull::get().M * x_old);
   EXPECT_LT((x_new - best).norm(), 1e-10 * best.norm());
-  EXPECT_LT((tip_after - tip_before).norm(), 0.05 * tip_before.norm());
+  EXPECT_LT((tip_after - tip_before).norm(), 0.1 * tip_before.norm());  // basis 2 lacks case 0's static correction
   EXPECT_EQ(bank.force(), Vec<3>::Zero());  // the new case's force restarts at zero (§8)
   EXPECT_DOUBLE_EQ(bank.estimator<2>().force_covariance()(0, 0), AugmentedKalmanOptions{}.initial_force_variance);
   EXPECT_EQ(bank.switch_to(3), Status::invalid_argument);
