@@ -98,11 +98,13 @@ TEST(Cli, ModesAreAscendingAndMatchTheFirstBendingFrequency) {
 
 TEST(Cli, SimulateWritesGroundTruth) {
   const fs::path out = scratch() / "sim";
-  const Result r = run("simulate " + write_robot("bar", kCoarseBar).string() +
-                       " --duration 0.05 --seed 3 --snapshots 2 --out " + out.string() + " --json");
+  // The IMU site is recorded as a probe; the inputs fade in over 0.2 s, so run past that.
+  const std::string robot = std::string(kCoarseBar) + "sensors: {imus: [{name: imu0, at: [0.01, 0.005, 0.09]}]}\n";
+  const Result r = run("simulate " + write_robot("bar", robot).string() +
+                       " --duration 0.3 --seed 3 --snapshots 2 --out " + out.string() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["steps"].get<long>(), 50);
+  EXPECT_EQ(j["steps"].get<long>(), 300);
   EXPECT_GT(j["max_probe_displacement_m"].get<double>(), 0.0);
   EXPECT_TRUE(fs::exists(out / "timeseries.csv"));
   EXPECT_TRUE(fs::exists(out / "scenario.json"));
