@@ -51,12 +51,15 @@ set_tests_properties(generated.unobservable_sensor_set_refused PROPERTIES LABELS
   PASS_REGULAR_EXPRESSION "this sensor set is marked unobservable by the generator")
 
 # ---- the committed generated/ is current -----------------------------------------------------------
+# The flags must be the ones generated/ was made with (docs/codegen.md, "Keeping generated/ current").
+set(committed_flags_bar --ritz-tolerance 1e-4 --allow-unobservable)
+set(committed_flags_pneunet "")
 foreach(robot bar pneunet)
   if(NOT EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/${robot}/${robot}.hpp)
     continue()
   endif()
   add_test(NAME generated.committed_${robot}_is_current
     COMMAND proprio_cli generate ${PROJECT_SOURCE_DIR}/examples/robots/${robot}.yaml
-            --out ${PROJECT_SOURCE_DIR}/generated --check)
+            --out ${PROJECT_SOURCE_DIR}/generated --check ${committed_flags_${robot}})
   set_tests_properties(generated.committed_${robot}_is_current PROPERTIES LABELS generated TIMEOUT 600)
 endforeach()
