@@ -52,7 +52,7 @@ set_tests_properties(generated.unobservable_sensor_set_refused PROPERTIES LABELS
 
 # ---- the committed generated/ is current -----------------------------------------------------------
 # The flags must be the ones generated/ was made with (docs/codegen.md, "Keeping generated/ current").
-set(committed_flags_bar --ritz-tolerance 1e-4 --allow-unobservable)
+set(committed_flags_bar --ritz-tolerance 1e-4 --allow-unobservable --no-full)
 set(committed_flags_pneunet "")
 foreach(robot bar pneunet)
   if(NOT EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/${robot}/${robot}.hpp)
