@@ -9,6 +9,9 @@ foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
   endif()
   proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio LABELS ${labels})
   target_include_directories(online_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # These programs instantiate the strategies at many fixed sizes; -O1 keeps their build time
+  # reasonable on 2 cores (speed is measured in bench/online at full optimisation, not here).
+  target_compile_options(online_${name} PRIVATE -O1)
 endforeach()
 # The allocation test also runs Eigen's own guard: any heap allocation inside Eigen while
 # set_is_malloc_allowed(false) is in force aborts the test.
