@@ -18,4 +18,6 @@ sensors:
     - {name: imu1, at: [0, 0.005, 0.10]}
     - {name: imu2, at: [0, 0.005, 0.14]}    # near the tip, on the lateral surface
 simulation: {dt: 0.001}
-reduction: {energy: 0.999, max_order: 20, output: positions}
+# max_order 9: one IMU measures a rigid rotation of its plate, 3 independent values, so 3 IMUs
+# observe at most r = 9 (MATH.md §7, docs/math.md); every case keeps >= 97.9 % of the Hankel energy.
+reduction: {energy: 0.999, max_order: 9, output: positions}

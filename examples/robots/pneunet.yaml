@@ -16,7 +16,10 @@ geometry:
   channel_height: 0.002  # m, along y, on top of the base layer
 mesh: {element: tet10, size: 0.009}
 material:
-  youngs_modulus: 1.0e5        # Pa, EcoFlex-like silicone
+  # Pa. A Dragon Skin 30-class silicone (100 % modulus 0.59 MPa): with the 0-20 kPa chamber
+  # pressures of the demo the tip moves ~7 % of the length at mean pressure, small enough for the
+  # linear FEM (with EcoFlex, E ~ 1e5 Pa, 20 kPa would bend the tip by 85 % of its length).
+  youngs_modulus: 6.0e5
   poisson_ratio: 0.45
   density: 1070                # kg/m^3
   rayleigh: {mass: 0.5, stiffness: 0.002}
@@ -32,4 +35,6 @@ sensors:
     - {name: imu0, at: [0.008, 0.0, 0.04]}    # underside of the base layer, mid-length
     - {name: imu1, at: [0.008, 0.0, 0.075]}   # on the base layer, near the tip
 simulation: {dt: 0.001}
-reduction: {energy: 0.999, max_order: 20, output: positions}
+# max_order 6 (the thesis's r for the PneuNet): two IMUs observe at most r = 6, 3 per IMU
+# (MATH.md §7, docs/math.md); 99.3 % of the Hankel energy.
+reduction: {energy: 0.999, max_order: 6, output: positions}
