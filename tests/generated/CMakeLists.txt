@@ -52,8 +52,8 @@ set_tests_properties(generated.unobservable_sensor_set_refused PROPERTIES LABELS
 
 # ---- the committed generated/ is current -----------------------------------------------------------
 # The flags must be the ones generated/ was made with (docs/codegen.md, "Keeping generated/ current").
-set(committed_flags_bar --ritz-tolerance 1e-4 --allow-unobservable --no-full)
-set(committed_flags_pneunet "")
+set(committed_flags_bar --no-full)
+set(committed_flags_pneunet --no-full)
 foreach(robot bar pneunet)
   if(NOT EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/${robot}/${robot}.hpp)
     continue()
