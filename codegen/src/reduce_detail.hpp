@@ -2,10 +2,62 @@
 // Internals shared by the reduce*.cpp sources (not installed, not part of the API).
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <chrono>
+#include <ctime>
+#include <optional>
+#include <string>
+#include <vector>
 
+#include "proprio/codegen/modes.hpp"
 #include "proprio/codegen/reduce.hpp"
 
-namespace proprio::codegen::reduce_detail {
+namespace proprio::codegen {
+
+struct ReductionWorkspace::Impl {
+  explicit Impl(const StructuralModel& m) : model(m) {}
+  const StructuralModel& model;
+  /// The factor of K and the Lanczos modes (made on first use, timed as "factor K").
+  std::optional<ModeSolver> solver;
+  /// Dense route: all n modes of (K, M) (then `complete`).
+  bool complete = false;
+  Modes dense;
+  /// (C_o Phi)^T (C_o Phi) for the modes held (Phi^T Phi for all positions), and C_o Phi for a
+  /// sensor output; recomputed when the modes change.
+  Eigen::MatrixXd out_gram, out_modes;
+  int gram_size = -1;
+  std::vector<PhaseTime> phases;
+
+  ModeSolver& modes_solver();
+  const Modes& modes() const;
+  int size() const { return static_cast<int>(modes().eigenvalues.size()); }
+  const Eigen::MatrixXd& output_gram();
+  void add_phase(const std::string& name, double wall_s, double cpu_s);
+};
+
+namespace reduce_detail {
+
+/// Wall and CPU time of a scope, added to a workspace phase by stop() (or the destructor).
+class PhaseTimer {
+ public:
+  PhaseTimer(ReductionWorkspace::Impl& ws, std::string name)
+      : ws_(&ws), name_(std::move(name)), wall0_(std::chrono::steady_clock::now()), cpu0_(std::clock()) {}
+  ~PhaseTimer() { stop(); }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+  void stop() {
+    if (!ws_) return;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+    const double cpu = static_cast<double>(std::clock() - cpu0_) / CLOCKS_PER_SEC;
+    ws_->add_phase(name_, wall, cpu);
+    ws_ = nullptr;
+  }
+
+ private:
+  ReductionWorkspace::Impl* ws_;
+  std::string name_;
+  std::chrono::steady_clock::time_point wall0_;
+  std::clock_t cpu0_;
+};
 
 /// Balancing inside an M-orthonormal basis V (V^T M V = I) of a Rayleigh-damped system:
 /// Kv = V^T K V, Bv = V^T B (weighted inputs), Gout = (C_o V)^T (C_o V).
@@ -53,4 +105,5 @@ void check_inputs(const StructuralModel& model, const CaseInputs& inputs, const 
 /// Order by energy: smallest r with sum_{i<=r} sigma_i >= energy sum_i sigma_i.
 int order_for_energy(const Eigen::VectorXd& sigma, double energy);
 
-}  // namespace proprio::codegen::reduce_detail
+}  // namespace reduce_detail
+}  // namespace proprio::codegen

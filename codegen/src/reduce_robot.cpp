@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -61,6 +62,8 @@ SparseMatrix sensor_output_matrix(const FemModel& model, const std::vector<Eigen
 
 ReductionResult reduce_robot(const FemModel& model, const RobotReductionOptions& options,
                              const ProgressCallback& progress) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
   StructuralModel sm;
   sm.M = model.M;
   sm.K = model.K;
@@ -93,14 +96,19 @@ ReductionResult reduce_robot(const FemModel& model, const RobotReductionOptions&
 
   ReductionResult result;
   result.robot = options.robot;
-  result.models = reduce_cases(sm, cases, options.reduction, progress);
+  // One workspace: the factor of K and the modes serve every case and the error evaluation.
+  ReductionWorkspace workspace(sm);
+  result.models = reduce_cases(sm, cases, options.reduction, workspace, progress);
   std::vector<ReductionErrors> errors(cases.size());
   double error_seconds = 0.0;
   if (options.compute_errors) {
     const auto te = std::chrono::steady_clock::now();
-    errors = reduction_errors(sm, cases, result.models, options.errors, progress);
+    errors = reduction_errors(sm, cases, result.models, options.errors, workspace, progress);
     error_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - te).count();
   }
+  result.phases = workspace.phases();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  result.cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const long long peak = peak_memory_bytes();
   const int keep = 2 * options.reduction.max_order;
   for (std::size_t c = 0; c < cases.size(); ++c) {
@@ -131,7 +139,8 @@ std::string reduction_report_json(const ReductionResult& result, int indent) {
   nlohmann::json j;
   j["robot"] = result.robot;
   j["cases"] = nlohmann::json::array();
-  for (const auto& c : result.cases) {
+  for (std::size_t ci = 0; ci < result.cases.size(); ++ci) {
+    const CaseReport& c = result.cases[ci];
     nlohmann::json e;
     e["case"] = c.case_name;
     e["n"] = c.n;
@@ -151,8 +160,21 @@ std::string reduction_report_json(const ReductionResult& result, int indent) {
       e["freq_error_at_hz"] = c.errors.freq_error_at_hz;
     }
     if (c.time_error_rel_rms >= 0.0) e["time_steps"] = c.errors.time_steps;
+    if (c.freq_error_max >= 0.0) {
+      e["freq_modal_samples"] = c.errors.modal_samples;
+      e["freq_direct_samples"] = c.errors.direct_samples;
+      e["freq_modal_backward_error"] = c.errors.modal_backward_error;
+    }
+    if (ci < result.models.size()) {
+      e["modes_used"] = result.models[ci].modes_used;
+      e["basis_size"] = result.models[ci].basis_size;
+    }
     j["cases"].push_back(std::move(e));
   }
+  j["wall_s"] = result.wall_s;
+  j["cpu_s"] = result.cpu_s;
+  j["phases"] = nlohmann::json::array();
+  for (const auto& p : result.phases) j["phases"].push_back({{"phase", p.phase}, {"wall_s", p.wall_s}, {"cpu_s", p.cpu_s}});
   return j.dump(indent);
 }
 

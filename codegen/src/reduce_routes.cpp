@@ -1,13 +1,16 @@
 // The reduction routes behind reduce_cases (MATH.md §3, docs/reduction.md):
 //  dense - full generalized eigendecomposition of (K, M) and exact modal gramians;
 //  ritz  - lowest k modes by shift-invert Lanczos plus static corrections K^{-1} B_u,
-//          M-orthonormalized into V, exact gramians of the projected system, k doubled until the
-//          leading Hankel values converge.
+//          M-orthonormalized into V, exact gramians of the projected system; k doubled for all
+//          cases together (the modes are the robot's, computed once, only the new ones per step)
+//          until each case's retained Hankel values converge.
+// Both share one ReductionWorkspace (factor of K, modes, output Gram) with the error evaluation.
 #include <Eigen/CholmodSupport>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -40,73 +43,69 @@ std::string route_name(ReductionRoute route) {
   return "auto";
 }
 
+// ---- the workspace -----------------------------------------------------------------------------
+
+ReductionWorkspace::ReductionWorkspace(const StructuralModel& model) : impl_(std::make_unique<Impl>(model)) {}
+ReductionWorkspace::~ReductionWorkspace() = default;
+const std::vector<PhaseTime>& ReductionWorkspace::phases() const { return impl_->phases; }
+int ReductionWorkspace::modes_computed() const { return impl_->size(); }
+
+ModeSolver& ReductionWorkspace::Impl::modes_solver() {
+  if (!solver) {
+    PhaseTimer timer(*this, "factor K");
+    try {
+      solver.emplace(model.K, model.M, 0.0);
+    } catch (const Error&) {
+      throw ReductionError("reduce: K is not positive definite (is the model clamped?)");
+    }
+  }
+  return *solver;
+}
+
+const Modes& ReductionWorkspace::Impl::modes() const {
+  static const Modes none;
+  if (complete) return dense;
+  return solver ? solver->modes() : none;
+}
+
+const Eigen::MatrixXd& ReductionWorkspace::Impl::output_gram() {
+  const int k = size();
+  if (gram_size != k) {
+    const Modes& m = modes();
+    if (model.all_positions()) {
+      out_modes.resize(0, 0);
+      out_gram = m.shapes.transpose() * m.shapes;
+    } else {
+      out_modes = model.C_o * m.shapes;
+      out_gram = out_modes.transpose() * out_modes;
+    }
+    gram_size = k;
+  }
+  return out_gram;
+}
+
+void ReductionWorkspace::Impl::add_phase(const std::string& name, double wall_s, double cpu_s) {
+  for (auto& p : phases)
+    if (p.phase == name) {
+      p.wall_s += wall_s;
+      p.cpu_s += cpu_s;
+      return;
+    }
+  phases.push_back({name, wall_s, cpu_s});
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// K^{-1} B by one CHOLMOD factor of K, shared by all cases.
-class StaticSolver {
- public:
-  explicit StaticSolver(const SparseMatrix& K) {
-    factor_.compute(K);
-    if (factor_.info() != Eigen::Success)
-      throw ReductionError("reduce: K is not positive definite (is the model clamped?)");
-  }
-  Eigen::MatrixXd solve(const Eigen::MatrixXd& B) const {
-    Eigen::MatrixXd X = factor_.solve(B);
-    if (factor_.info() != Eigen::Success || !X.allFinite()) throw ReductionError("reduce: static solve K^{-1} B_u failed");
-    return X;
-  }
-
- private:
-  Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> factor_;
-};
-
-/// All modes (dense route), shared by the cases.
-struct DenseModes {
-  Eigen::VectorXd lambda;
-  Eigen::MatrixXd Phi;   // M-orthonormal
-  Eigen::MatrixXd Gout;  // (C_o Phi)^T (C_o Phi)
-};
-
-DenseModes dense_modes(const StructuralModel& model) {
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(model.K), Eigen::MatrixXd(model.M));
-  if (eig.info() != Eigen::Success) throw ReductionError("reduce (dense): generalized eigenproblem (K, M) failed");
-  DenseModes d;
-  d.lambda = eig.eigenvalues();
-  d.Phi = eig.eigenvectors();
-  const Eigen::MatrixXd CPhi = apply_output(model, d.Phi);
-  d.Gout = CPhi.transpose() * CPhi;
-  return d;
-}
-
-/// The lowest modes, computed once for the largest k any case asked for; smaller k use a prefix.
-class ModeCache {
- public:
-  explicit ModeCache(const StructuralModel& model) : model_(model) {}
-  const Modes& get(int k) {
-    if (modes_.shapes.cols() < k) {
-      const auto t0 = Clock::now();
-      modes_ = lowest_modes(model_.K, model_.M, k);
-      seconds_ += seconds_since(t0);
-    }
-    return modes_;
-  }
-  double seconds() const { return seconds_; }
-
- private:
-  const StructuralModel& model_;
-  Modes modes_;
-  double seconds_ = 0.0;
-};
-
-/// [Phi, X] with X made M-orthogonal to Phi and M-orthonormal itself (two passes of block
-/// Gram–Schmidt, Gram matrix by eigen-decomposition so dependent directions are dropped).
-Eigen::MatrixXd extend_basis(const SparseMatrix& M, const Eigen::MatrixXd& Phi, Eigen::MatrixXd X) {
+/// X made M-orthogonal to Phi and M-orthonormal itself (two passes of block Gram–Schmidt, Gram
+/// matrix by eigen-decomposition so that dependent directions are dropped).
+Eigen::MatrixXd orthonormalize_against(const SparseMatrix& M, const Eigen::Ref<const Eigen::MatrixXd>& Phi,
+                                       Eigen::MatrixXd X) {
   const double scale0 = std::sqrt(std::max((X.transpose() * (M * X)).trace(), 0.0));
   for (int pass = 0; pass < 2; ++pass) {
-    X -= Phi * (Phi.transpose() * (M * X));
+    if (Phi.cols() > 0) X -= Phi * (Phi.transpose() * (M * X));
     const Eigen::MatrixXd MX = M * X;
     const Eigen::MatrixXd G = X.transpose() * MX;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (G + G.transpose()));
@@ -123,122 +122,227 @@ Eigen::MatrixXd extend_basis(const SparseMatrix& M, const Eigen::MatrixXd& Phi, 
       if (ev(i) > floor) W.col(c++) = eig.eigenvectors().col(i) / std::sqrt(ev(i));
     X = X * W;
   }
-  Eigen::MatrixXd V(Phi.rows(), Phi.cols() + X.cols());
-  V << Phi, X;
-  return V;
+  return X;
 }
 
-double max_relative_change(const Eigen::VectorXd& now, const Eigen::VectorXd& before, int count, double floor) {
-  const int c = std::min<int>({count, static_cast<int>(now.size()), static_cast<int>(before.size())});
-  if (c == 0) return 1.0;
-  double worst = 0.0;
-  for (int i = 0; i < c && now(i) >= floor * now(0); ++i)
-    worst = std::max(worst, std::abs(now(i) - before(i)) / now(i));
-  return worst;
+/// One case in the Ritz subspace V = [Phi_k, X] (the k lowest modes and the case's static
+/// corrections, M-orthonormalized): the projected system and its exact balancing.
+struct RitzStep {
+  int k = 0;
+  Eigen::MatrixXd X;  // n x s, M-orthonormal and M-orthogonal to Phi_k
+  SubspaceBalance bal;
+};
+
+RitzStep ritz_step(ReductionWorkspace::Impl& ws, int k, const Eigen::MatrixXd& corrections, const Eigen::MatrixXd& Bw,
+                   int leading) {
+  const StructuralModel& model = ws.model;
+  const Modes& modes = ws.modes();
+  const auto Phi = modes.shapes.leftCols(k);
+  RitzStep st;
+  st.k = k;
+  st.X = orthonormalize_against(model.M, Phi, corrections);
+  const Eigen::MatrixXd& X = st.X;
+  const Eigen::Index s = X.cols();
+  // Projected stiffness Kv = V^T K V: the modes' block is diag(lambda) (Phi^T K Phi = Lambda to
+  // Lanczos accuracy); the border Phi^T K X is not assumed zero.
+  const Eigen::MatrixXd KX = model.K * X;
+  Eigen::MatrixXd Kv(k + s, k + s);
+  Kv.topLeftCorner(k, k) = modes.eigenvalues.head(k).asDiagonal();
+  Kv.topRightCorner(k, s) = Phi.transpose() * KX;
+  Kv.bottomLeftCorner(s, k) = Kv.topRightCorner(k, s).transpose();
+  Kv.bottomRightCorner(s, s) = X.transpose() * KX;
+  Eigen::MatrixXd Bv(k + s, Bw.cols());
+  Bv.topRows(k) = Phi.transpose() * Bw;
+  Bv.bottomRows(s) = X.transpose() * Bw;
+  // Output Gram (C_o V)^T (C_o V); the modes' block is computed once per k for all cases.
+  const Eigen::MatrixXd& gram = ws.output_gram();
+  Eigen::MatrixXd Gout(k + s, k + s);
+  Gout.topLeftCorner(k, k) = gram.topLeftCorner(k, k);
+  if (model.all_positions()) {
+    Gout.topRightCorner(k, s) = Phi.transpose() * X;
+    Gout.bottomRightCorner(s, s) = X.transpose() * X;
+  } else {
+    const Eigen::MatrixXd CX = model.C_o * X;
+    Gout.topRightCorner(k, s) = ws.out_modes.leftCols(k).transpose() * CX;
+    Gout.bottomRightCorner(s, s) = CX.transpose() * CX;
+  }
+  Gout.bottomLeftCorner(s, k) = Gout.topRightCorner(k, s).transpose();
+  st.bal = balance_in_subspace(Kv, Bv, Gout, model.alpha, model.beta, leading);
+  return st;
+}
+
+/// The convergence test of the Ritz route (ReductionOptions): over the values the reduced model
+/// keeps, sigma_1 .. sigma_{r + extra}, the largest relative change of those above the floor and
+/// the largest change / sigma_1 of those below it.
+struct Change {
+  double relative = 1.0, absolute = 1.0;
+  bool converged(const ReductionOptions& o) const {
+    return relative < o.ritz_tolerance && absolute < o.ritz_abs_tolerance;
+  }
+};
+
+Change hankel_change(const Eigen::VectorXd& now, const Eigen::VectorXd& before, const ReductionOptions& o) {
+  Change c{0.0, 0.0};
+  if (now.size() == 0 || before.size() == 0) return {1.0, 1.0};
+  const int r = std::min(order_for_energy(now, o.energy), o.max_order);
+  const int count = std::min<int>(r + o.extra_columns, static_cast<int>(now.size()));
+  const double s1 = now(0);
+  for (int i = 0; i < count; ++i) {
+    // A value the previous subspace did not have at all counts as fully changed.
+    const double d = i < before.size() ? std::abs(now(i) - before(i)) : now(i);
+    if (now(i) >= o.ritz_floor * s1) c.relative = std::max(c.relative, d / now(i));
+    else c.absolute = std::max(c.absolute, d / s1);
+  }
+  return c;
 }
 
 void report(const ProgressCallback& progress, const std::string& stage, double fraction) {
   if (progress) progress(stage, fraction);
 }
 
+std::string sci(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1e", x);
+  return buf;
+}
+
 }  // namespace
 
 std::vector<ReducedModel> reduce_cases(const StructuralModel& model, const std::vector<CaseInputs>& cases,
                                        const ReductionOptions& options, const ProgressCallback& progress) {
+  ReductionWorkspace ws(model);
+  return reduce_cases(model, cases, options, ws, progress);
+}
+
+std::vector<ReducedModel> reduce_cases(const StructuralModel& model, const std::vector<CaseInputs>& cases,
+                                       const ReductionOptions& options, ReductionWorkspace& workspace,
+                                       const ProgressCallback& progress) {
+  ReductionWorkspace::Impl& ws = workspace.impl();
+  if (&ws.model != &model) throw ReductionError("reduce: the workspace was made for another model");
   if (cases.empty()) throw ReductionError("reduce: no contact case to reduce");
   for (const auto& c : cases) check_inputs(model, c, options);
+  if (options.ritz_static_blocks < 1) throw ReductionError("reduce: ritz_static_blocks must be >= 1");
+  if (!(options.ritz_tolerance > 0.0) || !(options.ritz_abs_tolerance > 0.0))
+    throw ReductionError("reduce: ritz_tolerance and ritz_abs_tolerance must be > 0");
   const int n = model.n();
   ReductionRoute route = options.route;
   if (route == ReductionRoute::automatic) route = n <= options.dense_limit ? ReductionRoute::dense : ReductionRoute::ritz;
   const int leading = options.max_order + options.extra_columns;  // columns of U we need
+  const auto t_all = Clock::now();
 
-  const auto t_shared = Clock::now();
   report(progress, "factor K", 0.0);
-  const StaticSolver statics(model.K);
-  std::optional<DenseModes> dense;
-  if (route == ReductionRoute::dense) {
-    report(progress, "dense eigendecomposition (n = " + std::to_string(n) + ")", 0.0);
-    dense = dense_modes(model);
-  }
-  double shared_seconds = seconds_since(t_shared);
-  ModeCache cache(model);
+  ModeSolver& solver = ws.modes_solver();
 
-  std::vector<ReducedModel> out(cases.size());
-  std::vector<double> own_seconds(cases.size(), 0.0);
-  for (std::size_t ci = 0; ci < cases.size(); ++ci) {
-    const CaseInputs& inputs = cases[ci];
-    const auto t0 = Clock::now();
-    const double modes_before = cache.seconds();
-    const double frac = static_cast<double>(ci) / static_cast<double>(cases.size());
-    report(progress, "case '" + inputs.name + "': static corrections", frac);
-    const Eigen::MatrixXd Xs = statics.solve(inputs.B_u);
-    if (options.ritz_static_blocks < 1) throw ReductionError("reduce: ritz_static_blocks must be >= 1");
-    const int needed = static_output_rank(model, Xs);
-    if (options.max_order < needed)
-      throw ReductionError("reduce: case '" + inputs.name + "': max_order " + std::to_string(options.max_order) +
-                           " is smaller than " + std::to_string(needed) +
-                           ", the rank of the outputs' static response to the case's inputs (every input must "
-                           "be reproducible at steady state); raise reduction.max_order");
-    const Eigen::VectorXd w = input_weights(model, Xs, options.weighting);
-    const Eigen::MatrixXd Bw = inputs.B_u * w.asDiagonal();
-    ReducedModel& rm = out[ci];
-    rm.route = route;
-    if (route == ReductionRoute::dense) {
-      report(progress, "case '" + inputs.name + "': exact gramians", frac);
-      const SubspaceBalance bal = balance_in_subspace(dense->lambda.asDiagonal().toDenseMatrix(),
-                                                      dense->Phi.transpose() * Bw, dense->Gout, model.alpha,
+  // Per case: static responses K^{-1} B_u (one factor for all), the order check, input weights.
+  const std::size_t nc = cases.size();
+  std::vector<Eigen::MatrixXd> Bw(nc), corrections(nc);
+  std::vector<Eigen::VectorXd> weights(nc);
+  {
+    PhaseTimer timer(ws, "static corrections");
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      const CaseInputs& inputs = cases[ci];
+      const Eigen::MatrixXd Xs = solver.solve(inputs.B_u);
+      const int needed = static_output_rank(model, Xs);
+      if (options.max_order < needed)
+        throw ReductionError("reduce: case '" + inputs.name + "': max_order " + std::to_string(options.max_order) +
+                             " is smaller than " + std::to_string(needed) +
+                             ", the rank of the outputs' static response to the case's inputs (every input must "
+                             "be reproducible at steady state); raise reduction.max_order");
+      weights[ci] = input_weights(model, Xs, options.weighting);
+      Bw[ci] = inputs.B_u * weights[ci].asDiagonal();
+      if (route == ReductionRoute::ritz) {
+        // The Krylov blocks K^{-1} B_u, (K^{-1} M) K^{-1} B_u, ... about s = 0 (one factor).
+        const Eigen::Index m = Xs.cols();
+        corrections[ci].resize(n, m * options.ritz_static_blocks);
+        corrections[ci].leftCols(m) = Xs;
+        for (int b = 1; b < options.ritz_static_blocks; ++b)
+          corrections[ci].middleCols(b * m, m) = solver.solve(model.M * corrections[ci].middleCols((b - 1) * m, m));
+      }
+    }
+  }
+
+  std::vector<ReducedModel> out(nc);
+  if (route == ReductionRoute::dense) {
+    if (!ws.complete) {
+      report(progress, "dense eigendecomposition (n = " + std::to_string(n) + ")", 0.0);
+      PhaseTimer timer(ws, "modes (dense eigendecomposition)");
+      Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(model.K), Eigen::MatrixXd(model.M));
+      if (eig.info() != Eigen::Success) throw ReductionError("reduce (dense): generalized eigenproblem (K, M) failed");
+      ws.dense.eigenvalues = eig.eigenvalues();
+      ws.dense.shapes = eig.eigenvectors();
+      ws.complete = true;
+      ws.gram_size = -1;
+    }
+    const Modes& modes = ws.modes();
+    const Eigen::MatrixXd& gram = ws.output_gram();
+    PhaseTimer timer(ws, "balancing");
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      report(progress, "case '" + cases[ci].name + "': exact gramians", static_cast<double>(ci) / nc);
+      const SubspaceBalance bal = balance_in_subspace(modes.eigenvalues.asDiagonal().toDenseMatrix(),
+                                                      modes.shapes.transpose() * Bw[ci], gram, model.alpha,
                                                       model.beta, leading);
-      finish_reduced_model(model, inputs, w, bal.sigma, dense->Phi * bal.T, options, rm);
+      ReducedModel& rm = out[ci];
+      rm.route = route;
+      finish_reduced_model(model, cases[ci], weights[ci], bal.sigma, modes.shapes * bal.T, options, rm);
       rm.basis_size = n;
       rm.modes_used = n;
       const int nf = std::min<int>(n, 200);
-      rm.natural_frequencies_hz = dense->lambda.head(nf).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
-    } else {
-      // k: at least twice the columns we keep, doubled until the leading Hankel values settle.
-      const int kmax = std::min(options.ritz_max_modes, n - 1);
-      int k = options.ritz_initial_modes > 0 ? options.ritz_initial_modes : std::max(24, 2 * leading);
-      k = std::min(k, kmax);
-      // Static corrections: the Krylov blocks K^{-1} B_u, (K^{-1} M) K^{-1} B_u, ... (one factor).
-      Eigen::MatrixXd corrections(n, Xs.cols() * options.ritz_static_blocks);
-      corrections.leftCols(Xs.cols()) = Xs;
-      for (int b = 1; b < options.ritz_static_blocks; ++b)
-        corrections.middleCols(b * Xs.cols(), Xs.cols()) =
-            statics.solve(model.M * corrections.middleCols((b - 1) * Xs.cols(), Xs.cols()));
-      Eigen::VectorXd previous;
-      SubspaceBalance bal;
-      Eigen::MatrixXd V;
-      double change = 1.0;
-      for (;;) {
-        report(progress, "case '" + inputs.name + "': " + std::to_string(k) + " modes", frac);
-        const Modes& modes = cache.get(k);
-        V = extend_basis(model.M, modes.shapes.leftCols(k), corrections);
-        const Eigen::MatrixXd KV = model.K * V;
-        const Eigen::MatrixXd CV = apply_output(model, V);
-        bal = balance_in_subspace(V.transpose() * KV, V.transpose() * Bw, CV.transpose() * CV, model.alpha,
-                                  model.beta, leading);
-        if (previous.size() > 0) change = max_relative_change(bal.sigma, previous, leading, options.ritz_floor);
-        if (change < options.ritz_tolerance || k >= n - 1) break;
-        if (k >= kmax)
-          throw ReductionError("reduce (ritz): case '" + inputs.name + "': the leading Hankel values still change by " +
-                               std::to_string(change) + " (relative) with " + std::to_string(k) +
-                               " modes; raise ritz_max_modes or use the dense route");
-        previous = bal.sigma;
-        k = std::min(2 * k, kmax);
-      }
-      finish_reduced_model(model, inputs, w, bal.sigma, V * bal.T, options, rm);
-      rm.basis_size = static_cast<int>(V.cols());
-      rm.modes_used = k;
-      rm.ritz_change = change;
-      const Modes& modes = cache.get(k);
-      rm.natural_frequencies_hz = modes.frequencies_hz().head(std::min<Eigen::Index>(k, 200));
+      rm.natural_frequencies_hz = modes.eigenvalues.head(nf).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
     }
-    const double modes_here = cache.seconds() - modes_before;
-    shared_seconds += modes_here;
-    own_seconds[ci] = seconds_since(t0) - modes_here;
+  } else {
+    // Ritz route: k grows for all cases together (the modes do not depend on the case); a case
+    // whose retained Hankel values have converged is finished at that k and leaves the loop.
+    const int kmax = std::min(options.ritz_max_modes, n - 1);
+    int k = options.ritz_initial_modes > 0 ? options.ritz_initial_modes : std::max(24, leading);
+    k = std::min(k, kmax);
+    std::vector<std::optional<RitzStep>> previous(nc);
+    std::vector<bool> done(nc, false);
+    std::size_t remaining = nc;
+    for (;;) {
+      report(progress, std::to_string(k) + " modes (Lanczos)", 1.0 - static_cast<double>(remaining) / nc);
+      {
+        PhaseTimer timer(ws, "modes (Lanczos)");
+        solver.grow(k);
+      }
+      PhaseTimer timer(ws, "balancing");
+      for (std::size_t ci = 0; ci < nc; ++ci) {
+        if (done[ci]) continue;
+        report(progress, "case '" + cases[ci].name + "': " + std::to_string(k) + " modes",
+               1.0 - static_cast<double>(remaining) / nc);
+        RitzStep st = ritz_step(ws, k, corrections[ci], Bw[ci], leading);
+        const Change change = previous[ci] ? hankel_change(st.bal.sigma, previous[ci]->bal.sigma, options) : Change{};
+        const bool last = k >= n - 1;
+        if (change.converged(options) || last) {
+          ReducedModel& rm = out[ci];
+          rm.route = route;
+          const auto Phi = ws.modes().shapes.leftCols(k);
+          const Eigen::Index s = st.X.cols();
+          Eigen::MatrixXd U = Phi * st.bal.T.topRows(k) + st.X * st.bal.T.bottomRows(s);
+          finish_reduced_model(model, cases[ci], weights[ci], st.bal.sigma, std::move(U), options, rm);
+          rm.basis_size = static_cast<int>(k + s);
+          rm.modes_used = k;
+          rm.ritz_change = change.relative;
+          rm.ritz_abs_change = change.absolute;
+          rm.natural_frequencies_hz = ws.modes().frequencies_hz().head(std::min(k, 200));
+          done[ci] = true;
+          --remaining;
+        } else if (k >= kmax) {
+          throw ReductionError("reduce (ritz): case '" + cases[ci].name + "': the retained Hankel values still change by " +
+                               sci(change.relative) + " (relative, values >= " + sci(options.ritz_floor) +
+                               " sigma_1) / " + sci(change.absolute) + " sigma_1 (smaller values) with " +
+                               std::to_string(k) + " modes; raise ritz_max_modes, loosen ritz_tolerance / "
+                               "ritz_abs_tolerance, or use the dense route");
+        } else {
+          previous[ci] = std::move(st);
+        }
+      }
+      if (remaining == 0) break;
+      k = std::min(2 * k, kmax);
+    }
   }
-  // The factor of K, the dense eigendecomposition and the Lanczos modes serve every case.
-  for (std::size_t ci = 0; ci < cases.size(); ++ci)
-    out[ci].time_s = own_seconds[ci] + shared_seconds / static_cast<double>(cases.size());
+  // Everything here is shared by the cases (the factor, the modes, the loop over k): split evenly.
+  const double total = seconds_since(t_all);
+  for (auto& m : out) m.time_s = total / static_cast<double>(nc);
   report(progress, "reduction done", 1.0);
   return out;
 }

@@ -11,6 +11,7 @@
 namespace {
 
 using proprio::codegen::lowest_modes;
+using proprio::codegen::ModeSolver;
 using Sparse = Eigen::SparseMatrix<double>;
 
 // Fixed-fixed chain of N masses m joined by springs k: omega_j^2 = 4 (k/m) sin^2(j pi / (2 (N+1))).
@@ -84,6 +85,72 @@ TEST(Modes, BadCountIsAClearError) {
   chain(10, 1.0, 1.0, K, M);
   EXPECT_THROW(lowest_modes(K, M, 0), proprio::codegen::Error);
   EXPECT_THROW(lowest_modes(K, M, 10), proprio::codegen::Error);
+}
+
+// Growing the mode set computes only the new modes (deflated Lanczos): the first batch is kept
+// bit for bit, the union matches the closed form and is M-orthonormal.
+TEST(ModeSolver, GrowingKeepsEarlierModesAndMatchesClosedForm) {
+  const int N = 400;
+  const double k = 1e3, m = 0.01;
+  Sparse K, M;
+  chain(N, k, m, K, M);
+  ModeSolver solver(K, M);
+  EXPECT_EQ(solver.size(), 0);
+  const Eigen::MatrixXd first = solver.grow(5).shapes;
+  const long solves_first = solver.solves();
+  const auto& modes = solver.grow(14);
+  ASSERT_GE(modes.eigenvalues.size(), 14);
+  EXPECT_EQ((modes.shapes.leftCols(5) - first).cwiseAbs().maxCoeff(), 0.0);
+  for (int j = 1; j <= 14; ++j) {
+    const double s = std::sin(j * std::numbers::pi / (2.0 * (N + 1)));
+    EXPECT_NEAR(modes.eigenvalues(j - 1), 4 * k / m * s * s, 1e-9 * 4 * k / m * s * s) << "mode " << j;
+  }
+  const Eigen::MatrixXd G = modes.shapes.transpose() * (M * modes.shapes);
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(G.rows(), G.cols())).norm(), 1e-9);
+  EXPECT_GT(solver.solves(), solves_first);
+  // Asking for fewer modes than held computes nothing.
+  const long solves = solver.solves();
+  solver.grow(10);
+  EXPECT_EQ(solver.solves(), solves);
+}
+
+// Two identical uncoupled chains: every eigenvalue is double. Growing in batches must end with
+// both partners of each pair, in order (a partner missed by one batch is merged in later).
+TEST(ModeSolver, DoubleEigenvaluesAcrossBatches) {
+  const int N = 60;
+  Sparse K1, M1;
+  chain(N, 1.0, 1.0, K1, M1);
+  std::vector<Eigen::Triplet<double>> tk, tm;
+  for (int c = 0; c < K1.outerSize(); ++c)
+    for (Sparse::InnerIterator it(K1, c); it; ++it) {
+      tk.emplace_back(it.row(), it.col(), it.value());
+      tk.emplace_back(it.row() + N, it.col() + N, it.value());
+    }
+  for (int i = 0; i < 2 * N; ++i) tm.emplace_back(i, i, 1.0);
+  Sparse K(2 * N, 2 * N), M(2 * N, 2 * N);
+  K.setFromTriplets(tk.begin(), tk.end());
+  M.setFromTriplets(tm.begin(), tm.end());
+  ModeSolver solver(K, M);
+  solver.grow(3);
+  const auto& modes = solver.grow(10);
+  for (int i = 0; i < 10; ++i) {
+    const int j = i / 2 + 1;
+    const double s = std::sin(j * std::numbers::pi / (2.0 * (N + 1)));
+    EXPECT_NEAR(modes.eigenvalues(i), 4 * s * s, 1e-9) << i;
+  }
+}
+
+TEST(ModeSolver, SolveUsesTheFactorAndChecksSizes) {
+  Sparse K, M;
+  chain(30, 2.0, 1.0, K, M);
+  ModeSolver solver(K, M);
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(30, 3);
+  const Eigen::MatrixXd X = solver.solve(B);
+  EXPECT_LT((K * X - B).norm(), 1e-12 * B.norm() * 1e3);
+  EXPECT_EQ(solver.solves(), 3);
+  EXPECT_THROW(solver.solve(Eigen::MatrixXd::Ones(29, 1)), proprio::codegen::Error);
+  EXPECT_THROW(solver.grow(30), proprio::codegen::Error);
+  EXPECT_THROW(solver.grow(0), proprio::codegen::Error);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -188,6 +189,7 @@ TEST(ReduceRoutes, RitzMatchesDense) {
   opt.route = pc::ReductionRoute::ritz;
   const auto ritz = pc::reduce_cases(L.model, L.cases, opt);
   pc::ErrorOptions eo;
+  eo.duration_s = 3.0;  // several periods of the lattice's first mode (the default stops at 1 s)
   const auto ed = pc::reduction_errors(L.model, L.cases, dense, eo);
   const auto er = pc::reduction_errors(L.model, L.cases, ritz, eo);
   for (std::size_t c = 0; c < L.cases.size(); ++c) {
@@ -206,12 +208,85 @@ TEST(ReduceRoutes, RitzMatchesDense) {
       EXPECT_NEAR(ritz[c].hankel_values(i), dense[c].hankel_values(i), 1e-6 * dense[c].hankel_values(i)) << i;
     EXPECT_EQ(ritz[c].r, dense[c].r);
     EXPECT_GE(dense[c].r, 4);
-    EXPECT_LT(ritz[c].ritz_change, 1e-7);
+    EXPECT_LT(ritz[c].ritz_change, opt.ritz_tolerance);
+    EXPECT_LT(ritz[c].ritz_abs_change, opt.ritz_abs_tolerance);
     EXPECT_NEAR(er[c].freq_error_max, ed[c].freq_error_max, 0.1 * ed[c].freq_error_max);
     EXPECT_NEAR(er[c].time_error_rel_rms, ed[c].time_error_rel_rms, 0.1 * ed[c].time_error_rel_rms);
     EXPECT_GT(ed[c].freq_error_max, 0.0);
     EXPECT_LT(ed[c].freq_error_max, 0.5);
     EXPECT_LT(ed[c].time_error_rel_rms, 0.5);
+  }
+}
+
+// The Ritz route computes the robot's modes once for all cases, growing k by doubling with only
+// the new modes computed, and stops each case when its retained Hankel values converge.
+TEST(ReduceRoutes, RitzSharesModesAcrossCasesAndStopsOnConvergence) {
+  const Lattice L = make_lattice(3, 3, 26);  // n = 675
+  pc::ReductionOptions opt;
+  opt.max_order = 6;
+  opt.route = pc::ReductionRoute::ritz;
+  pc::ReductionWorkspace ws(L.model);
+  const auto models = pc::reduce_cases(L.model, L.cases, opt, ws);
+  int kmax = 0;
+  for (const auto& m : models) {
+    SCOPED_TRACE(m.name);
+    // k runs 24, 48, 96, ...: at least one doubling (a convergence test needs two k).
+    EXPECT_GE(m.modes_used, 48);
+    EXPECT_EQ(m.modes_used % 24, 0);
+    EXPECT_LT(m.ritz_change, opt.ritz_tolerance);
+    EXPECT_LT(m.ritz_abs_change, opt.ritz_abs_tolerance);
+    kmax = std::max(kmax, m.modes_used);
+  }
+  // One set of modes for both cases, as many as the case that needed most.
+  EXPECT_GE(ws.modes_computed(), kmax);
+  EXPECT_LT(ws.modes_computed(), 2 * kmax);
+  std::vector<std::string> phases;
+  for (const auto& p : ws.phases()) {
+    phases.push_back(p.phase);
+    EXPECT_GE(p.wall_s, 0.0);
+  }
+  for (const char* name : {"factor K", "static corrections", "modes (Lanczos)", "balancing"})
+    EXPECT_NE(std::find(phases.begin(), phases.end(), name), phases.end()) << name;
+  // A tolerance the subspace cannot meet within ritz_max_modes is a clear error.
+  opt.ritz_tolerance = 1e-300;
+  opt.ritz_max_modes = 60;
+  try {
+    pc::reduce_cases(L.model, L.cases, opt);
+    ADD_FAILURE() << "no error";
+  } catch (const pc::ReductionError& e) {
+    EXPECT_NE(std::string(e.what()).find("ritz_max_modes"), std::string::npos) << e.what();
+  }
+}
+
+// With the reduction's workspace, the full model's frequency response is solved with the modes
+// and K's factor (modal part + series on the rest); it must agree with one complex sparse LU per
+// sample, on both routes.
+TEST(ReductionErrors, ModalSolvesMatchDirectLU) {
+  const Lattice L = make_lattice(3, 3, 14);  // n = 351
+  for (auto route : {pc::ReductionRoute::ritz, pc::ReductionRoute::dense}) {
+    SCOPED_TRACE(pc::route_name(route));
+    pc::ReductionOptions opt;
+    opt.max_order = 6;
+    opt.route = route;
+    pc::ReductionWorkspace ws(L.model);
+    const auto models = pc::reduce_cases(L.model, L.cases, opt, ws);
+    pc::ErrorOptions eo;
+    eo.time = false;
+    const auto modal = pc::reduction_errors(L.model, L.cases, models, eo, ws);
+    const auto direct = pc::reduction_errors(L.model, L.cases, models, eo);
+    eo.direct_frequency_solves = true;
+    const auto forced = pc::reduction_errors(L.model, L.cases, models, eo, ws);
+    for (std::size_t c = 0; c < models.size(); ++c) {
+      EXPECT_EQ(modal[c].direct_samples, 0);
+      EXPECT_EQ(modal[c].modal_samples, static_cast<int>(modal[c].sample_hz.size()));
+      EXPECT_LT(modal[c].modal_backward_error, 1e-12);
+      EXPECT_EQ(direct[c].modal_samples, 0);
+      EXPECT_EQ(forced[c].modal_samples, 0);
+      EXPECT_GT(direct[c].freq_error_max, 1e-6);
+      EXPECT_NEAR(modal[c].freq_error_max, direct[c].freq_error_max, 1e-8 * direct[c].freq_error_max);
+      EXPECT_NEAR(forced[c].freq_error_max, direct[c].freq_error_max, 1e-12 * direct[c].freq_error_max);
+      EXPECT_DOUBLE_EQ(modal[c].freq_error_at_hz, direct[c].freq_error_at_hz);
+    }
   }
 }
 

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -73,16 +74,22 @@ struct ReductionOptions {
   int dense_limit = 1500;  ///< automatic route: dense up to this many dof
   int extra_columns = 4;   ///< columns of U_2 (and their sigmas) kept for R_eff (MATH.md §6)
   InputWeighting weighting = InputWeighting::static_response;
-  /// Ritz route: start with this many modes (0: max(24, 2 (max_order + extra_columns))) and
-  /// double until the leading max_order + extra_columns Hankel values change by less than
-  /// `ritz_tolerance` (relative, each value), or `ritz_max_modes` is reached (then ReductionError).
-  /// Only the leading values with sigma_i >= ritz_floor sigma_1 enter the test: with the
-  /// all-positions output the small ones grow with k and with mesh refinement (the observability
-  /// of high modes does not decay under stiffness-proportional damping; docs/reduction.md).
+  /// Ritz route: start with this many modes (0: max(24, max_order + extra_columns)) and double k
+  /// (the modes are computed once for all cases and only the new ones at each step, ModeSolver)
+  /// until, from one k to the next, every Hankel value the reduced model keeps (sigma_1 ..
+  /// sigma_{r + extra_columns}, r the order chosen at that k) has converged:
+  ///  - values with sigma_i >= ritz_floor sigma_1 change by less than ritz_tolerance sigma_i
+  ///    (relative);
+  ///  - the smaller ones by less than ritz_abs_tolerance sigma_1 (absolute, in units of the
+  ///    largest value): with the all-positions output they creep up slowly with k and with mesh
+  ///    refinement (the observability of high modes does not decay under stiffness-proportional
+  ///    damping; docs/reduction.md), and what matters for the model is their size next to sigma_1.
+  /// ReductionError when `ritz_max_modes` is reached first.
   int ritz_initial_modes = 0;
   int ritz_max_modes = 1000;
-  double ritz_tolerance = 1e-7;
+  double ritz_tolerance = 1e-6;
   double ritz_floor = 5e-2;
+  double ritz_abs_tolerance = 1e-5;
   /// Static-correction blocks added to the modes: K^{-1} B_u, then K^{-1} M K^{-1} B_u, ... (a
   /// Krylov sequence about s = 0, all with the one factor of K). One block corrects the truncated
   /// modes' response to O((omega / omega_k)^2); each further block gains another such factor.
@@ -109,9 +116,11 @@ struct ReducedModel {
   int energy_order = 0;          ///< the r the energy alone asks for (before the max_order cap)
   int basis_size = 0;            ///< n (dense) or k' = modes + static corrections (Ritz)
   int modes_used = 0;            ///< natural modes in the basis (n on the dense route)
-  /// Ritz route: largest relative change of the leading Hankel values in the last doubling of k
-  /// (the convergence test's value; 0 on the dense route).
+  /// Ritz route, the convergence test's values in the last doubling of k (0 on the dense route):
+  /// largest relative change of the retained Hankel values above ritz_floor sigma_1, and largest
+  /// change |d sigma_i| / sigma_1 of the retained ones below it.
   double ritz_change = 0.0;
+  double ritz_abs_change = 0.0;
   Eigen::VectorXd natural_frequencies_hz;  ///< lowest natural frequencies found (for the error band)
   Eigen::VectorXd input_weights;           ///< per input column, the gramian weights used
   Eigen::MatrixXd U1;      ///< n x r balancing basis (columns' largest entry positive)
@@ -133,12 +142,43 @@ struct ReducedDiscreteModel {
 
 using ProgressCallback = std::function<void(std::string_view stage, double fraction)>;
 
+/// Time spent in one phase of a reduction (wall clock and this process's CPU time).
+struct PhaseTime {
+  std::string phase;  ///< "factor K", "modes (Lanczos)", "balancing", "frequency response", ...
+  double wall_s = 0.0, cpu_s = 0.0;
+};
+
+/// Work that the contact cases of one structural model share, and that the reduction passes on
+/// to its error evaluation: one CHOLMOD factor of K (static corrections K^{-1} B_u, the Lanczos
+/// solves, the frequency-response solves), the lowest modes found so far (Ritz route: grown on
+/// demand, only the new ones computed; dense route: all n), the output Gram of the modes, and
+/// the time per phase. References `model`, which must outlive it.
+class ReductionWorkspace {
+ public:
+  explicit ReductionWorkspace(const StructuralModel& model);
+  ~ReductionWorkspace();
+  ReductionWorkspace(const ReductionWorkspace&) = delete;
+  ReductionWorkspace& operator=(const ReductionWorkspace&) = delete;
+  const std::vector<PhaseTime>& phases() const;
+  int modes_computed() const;  ///< modes held (n after the dense route)
+  struct Impl;                 ///< defined in codegen/src/reduce_detail.hpp
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Reduce every case of a structural model. Modes (Ritz route) and the factor of K are computed
 /// once and shared by the cases. Throws ReductionError on bad options (energy outside (0, 1],
 /// max_order < 1 or below the rank of the outputs' static response C_o K^{-1} B_u, sizes that do
 /// not match) or numerical failure.
 std::vector<ReducedModel> reduce_cases(const StructuralModel& model, const std::vector<CaseInputs>& cases,
                                        const ReductionOptions& options, const ProgressCallback& progress = {});
+
+/// Same, sharing `workspace` (made for `model`) with a later reduction_errors call.
+std::vector<ReducedModel> reduce_cases(const StructuralModel& model, const std::vector<CaseInputs>& cases,
+                                       const ReductionOptions& options, ReductionWorkspace& workspace,
+                                       const ProgressCallback& progress = {});
 
 /// Same for one case.
 ReducedModel reduce_case(const StructuralModel& model, const CaseInputs& inputs, const ReductionOptions& options);
@@ -184,6 +224,9 @@ struct ErrorOptions {
   double force_cutoff_hz = 0.0, pressure_cutoff_hz = 0.0;
   std::uint64_t seed = 1;
   bool frequency = true, time = true;
+  /// Force one complex sparse LU per frequency sample even when the workspace's modes could
+  /// solve it (the direct reference; tests compare the two).
+  bool direct_frequency_solves = false;
 };
 
 struct ReductionErrors {
@@ -195,13 +238,27 @@ struct ReductionErrors {
   int time_steps = 0;
   /// sqrt(sum_k |y_k - y_r,k|^2 / sum_k |y_k|^2), y = C_o x, full vs reduced PMI on the same input.
   double time_error_rel_rms = 0.0;
+  /// How the full model's frequency response was solved: samples done with the modes and K's
+  /// factor, samples done by complex sparse LU, and the largest normwise backward error
+  /// |A x - b| / (|A| |x| + |b|) checked for the modal solves.
+  int modal_samples = 0, direct_samples = 0;
+  double modal_backward_error = 0.0;
 };
 
-/// Errors of each reduced case against the full model. The complex factorizations of
-/// s^2 M + s C + K and the PMI factor are shared by the cases.
+/// Errors of each reduced case against the full model. The solves with s^2 M + s C + K and the
+/// PMI factor are shared by the cases. Without a workspace every frequency sample is one
+/// complex sparse LU (the direct reference).
 std::vector<ReductionErrors> reduction_errors(const StructuralModel& model, const std::vector<CaseInputs>& cases,
                                               const std::vector<ReducedModel>& reduced,
                                               const ErrorOptions& options, const ProgressCallback& progress = {});
+/// Same with the workspace of the reduction: where its modes reach well above the band
+/// (|z| <= lambda_k / 2, docs/reduction.md) the full model's frequency response is solved
+/// exactly with them and K's factor (modal part plus a convergent series on the remainder,
+/// backward error checked), else by complex sparse LU.
+std::vector<ReductionErrors> reduction_errors(const StructuralModel& model, const std::vector<CaseInputs>& cases,
+                                              const std::vector<ReducedModel>& reduced,
+                                              const ErrorOptions& options, ReductionWorkspace& workspace,
+                                              const ProgressCallback& progress = {});
 
 // ---- the FemModel layer ------------------------------------------------------------------------
 
@@ -241,6 +298,8 @@ struct ReductionResult {
   std::string robot;
   std::vector<ReducedModel> models;
   std::vector<CaseReport> cases;
+  std::vector<PhaseTime> phases;   ///< time per phase, all cases together
+  double wall_s = 0.0, cpu_s = 0.0;  ///< the whole reduce_robot call
 };
 
 /// Every (or the selected) contact case of a FemModel: B_u = [A_e, B_p], reduce, errors.
