@@ -37,7 +37,7 @@ for f in files:
             red = sum(g(k) for k in ("factor_s", "static_s", "modes_s", "balancing_s"))
             err = g("frequency_s") + g("time_domain_s")
         elif kind == "ReduceScaleDense":
-            robot, red, err = "pneunet", g("real_time"), 0.0
+            robot, red, err = "bar", g("real_time"), 0.0
         else:
             robot, red, err = "pneunet", g("lu_numeric_s"), 0.0
         rows.append((kind, robot, int(g("n")), g("real_time"), g("cpu_s"), red, err, g("modes"),
@@ -54,12 +54,13 @@ with open(out, "w") as o:
         o.write("\n\n")  # gnuplot data blocks: index 0 Ritz, 1 dense, 2 LU
 PY
   gnuplot <<GP
-set terminal pngcairo size 1100,450 noenhanced
+set terminal pngcairo size 1200,500 noenhanced font ",10"
 set output "$prefix.png"
 set multiplot layout 1,2
 set logscale xy
 set grid
-set key top left
+set key bottom right
+set xrange [500:200000]
 set xlabel "free dof n"
 set ylabel "wall time (s)"
 set title "Balanced reduction, one contact case (2-core machine, shared)"
