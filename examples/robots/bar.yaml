@@ -4,7 +4,9 @@ name: bar
 geometry: {kind: cylinder, length: 0.15, radius: 0.005}
 mesh: {element: tet10, size: 0.004}
 material:
-  youngs_modulus: 1.0e5        # Pa, soft silicone (EcoFlex-like)
+  # Pa: a Dragon Skin 30-class silicone, as the PneuNet. First natural frequency 1.5 Hz, so the
+  # demo's quasi-static loads (0.15 Hz band, docs/demo.md) are well below it.
+  youngs_modulus: 6.0e5
   poisson_ratio: 0.45
   density: 1070                # kg/m^3
   rayleigh: {mass: 0.5, stiffness: 0.002}
@@ -19,5 +21,6 @@ sensors:
     - {name: imu2, at: [0, 0.005, 0.14]}    # near the tip, on the lateral surface
 simulation: {dt: 0.001}
 # max_order 9: one IMU measures a rigid rotation of its plate, 3 independent values, so 3 IMUs
-# observe at most r = 9 (MATH.md §7, docs/math.md); every case keeps >= 97.9 % of the Hankel energy.
+# observe at most r = 9 (MATH.md §7, docs/math.md). The energy alone gives r = 6-8 for seg2..seg9;
+# seg0 and seg1, near the clamp, are capped at 9 (99.4 %, 99.7 % of the Hankel energy).
 reduction: {energy: 0.999, max_order: 9, output: positions}

@@ -34,7 +34,9 @@ sensors:
   imus:
     - {name: imu0, at: [0.008, 0.0, 0.04]}    # underside of the base layer, mid-length
     - {name: imu1, at: [0.008, 0.0, 0.075]}   # on the base layer, near the tip
+    - {name: imu2, at: [0.008, 0.0, 0.02]}    # on the base layer, near the clamp
 simulation: {dt: 0.001}
-# max_order 6 (the thesis's r for the PneuNet): two IMUs observe at most r = 6, 3 per IMU
-# (MATH.md §7, docs/math.md); 99.3 % of the Hankel energy.
-reduction: {energy: 0.999, max_order: 6, output: positions}
+# max_order 9: three IMUs observe at most r = 9, 3 per IMU (MATH.md §7, docs/math.md); 99.78 %
+# of the Hankel energy (the thesis's r = 6 with two IMUs keeps 99.3 % and doubles the demo's
+# shape error, docs/demo.md).
+reduction: {energy: 0.999, max_order: 9, output: positions}

@@ -44,6 +44,18 @@ static_assert(all_cases_satisfy_the_concepts<bar::cases>());
 static_assert(all_cases_satisfy_the_concepts<pneunet::cases>());
 static_assert(proprio::is_reduced_model_v<bar::seg3> && bar::cases::count == 10 && bar::info::case_count == 10);
 static_assert(pneunet::tip::p == 2 && pneunet::tip_sensors::pressures == 2);
+// The committed robots are observable by construction (docs/codegen.md): rank(H U_1) = r in every
+// case, so no committed sensor set needs --allow-unobservable.
+template <class Cases, std::size_t... I>
+constexpr bool all_sensor_sets_observable(std::index_sequence<I...>) {
+  return ((std::tuple_element_t<I, typename Cases::sensors>::observable &&
+           std::tuple_element_t<I, typename Cases::sensors>::hu1_rank == std::tuple_element_t<I, typename Cases::models>::r) &&
+          ...);
+}
+static_assert(all_sensor_sets_observable<bar::cases>(std::make_index_sequence<bar::cases::count>{}),
+              "a committed bar sensor set is unobservable: regenerate generated/ (docs/codegen.md)");
+static_assert(all_sensor_sets_observable<pneunet::cases>(std::make_index_sequence<pneunet::cases::count>{}),
+              "the committed PneuNet sensor set is unobservable: regenerate generated/ (docs/codegen.md)");
 #endif
 
 const proprio::codegen::GeneratedRobot& offline_tiny() {
