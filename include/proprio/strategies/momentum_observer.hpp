@@ -9,6 +9,9 @@
 // xi and xi' come from the static least squares of §5 on the displacement and rate rows; without
 // gyro rates xi' is the backward difference of xi (noisier; document your K_O accordingly).
 // f's covariance is not modelled by this observer: force_covariance() is zero.
+// Pressures: step(y_k, p) takes p = p_{k-1}, the pressure applied over the period that ends at
+// sample k, the same convention as the Kalman strategies' predict. observe(xi, xi', p) runs the
+// observer on a state estimated elsewhere (the thesis feeds it the filter's estimate, §4.2).
 #pragma once
 
 #include <Eigen/Core>
@@ -56,7 +59,7 @@ class MomentumObserverCore {
     Bpinv_ = cod.pseudoInverse();
     rank_ = static_cast<int>(cod.rank());
     pm_.resize(r_); avg_.resize(r_); pm0_.resize(r_); S_.resize(r_); rho_.resize(r_); tmp_.resize(r_);
-    xi_prev_.resize(r_); xid_prev_.resize(r_); xid_.resize(r_); p_prev_.resize(p_);
+    xi_prev_.resize(r_); xid_prev_.resize(r_); xid_.resize(r_);
     f_.resize(q_); fcov_.setZero(q_, q_); out_.resize(U1_out_.rows());
     reset();
     return status_ = Status::ok;
@@ -65,7 +68,7 @@ class MomentumObserverCore {
   void reset() noexcept {
     ls_.reset();
     pm_.setZero(); pm0_.setZero(); S_.setZero(); rho_.setZero(); xi_prev_.setZero();
-    xid_prev_.setZero(); xid_.setZero(); p_prev_.setZero(); f_.setZero();
+    xid_prev_.setZero(); xid_.setZero(); f_.setZero();
     started_ = false;
     steps_ = 0;
   }
@@ -77,31 +80,26 @@ class MomentumObserverCore {
     if (st == Status::rejected_nan || st == Status::size_mismatch || st == Status::numerical_failure ||
         st == Status::not_initialized)
       return st;
-    const auto& xi = ls_.xi();
     if (rates_) xid_ = ls_.xi_dot();
-    else if (started_) xid_ = (xi - xi_prev_) * (1.0 / dt_);
+    else if (started_) xid_ = (ls_.xi() - xi_prev_) * (1.0 / dt_);
     else xid_.setZero();
-    pm_.noalias() = Mr_ * xid_;
-    if (!started_) {
-      pm0_ = pm_;
-      started_ = true;
-    } else {
-      // S_k = S_{k-1} + T (Brp p_{k-1} - Cr xi'bar - Kr xibar + rho_{k-1})
-      tmp_ = rho_;
-      if (p_ > 0) tmp_.noalias() += Brp_ * p_prev_;
-      avg_ = 0.5 * (xid_ + xid_prev_);
-      tmp_.noalias() -= Cr_ * avg_;
-      avg_ = 0.5 * (xi + xi_prev_);
-      tmp_.noalias() -= Kr_ * avg_;
-      S_ += dt_ * tmp_;
-      rho_ = opt_.observer_gain * (pm_ - pm0_ - S_);
-    }
-    f_.noalias() = Bpinv_ * rho_;
-    xi_prev_ = xi;
-    xid_prev_ = xid_;
-    p_prev_ = pr;
-    ++steps_;
+    integrate(ls_.xi(), pr);
     return st;
+  }
+
+  /// The observer over a state estimated elsewhere (the thesis's arrangement, §4.2: the momentum
+  /// observer runs on the Kalman filter's xi and xi'): one sample of (xi_k, xi'_k) and the
+  /// pressures applied over the sample period that ends at this sample (as for step()). force() and residual() then refer to
+  /// that state; xi() keeps the internal least-squares estimate, which this call does not update.
+  template <class DX, class DV, class DP>
+  Status observe(const Eigen::MatrixBase<DX>& xi, const Eigen::MatrixBase<DV>& xi_dot,
+                 const Eigen::MatrixBase<DP>& pr) noexcept {
+    if (status_ != Status::ok) return Status::not_initialized;
+    if (xi.size() != r_ || xi_dot.size() != r_ || pr.size() != p_) return Status::size_mismatch;
+    if (!xi.allFinite() || !xi_dot.allFinite() || !pr.allFinite()) return Status::rejected_nan;
+    xid_ = xi_dot;
+    integrate(xi, pr);
+    return Status::ok;
   }
 
   const Vec<R>& xi() const noexcept { return ls_.xi(); }
@@ -130,6 +128,32 @@ class MomentumObserverCore {
   void transfer_from(const Src&, const TM&) noexcept { reset(); }
 
  private:
+  // The residual recursion of MATH.md §9 for (xi, xid_), then f^ by least squares through
+  // U_1^T A_e.
+  template <class DX, class DP>
+  void integrate(const Eigen::MatrixBase<DX>& xi, const Eigen::MatrixBase<DP>& pr) noexcept {
+    pm_.noalias() = Mr_ * xid_;
+    if (!started_) {
+      pm0_ = pm_;
+      started_ = true;
+    } else {
+      // S_k = S_{k-1} + T (Brp p_{k-1} - Cr xi'bar - Kr xibar + rho_{k-1}); p_{k-1} is this call's
+      // pressure, the one applied over the period that ends now (the Kalman step's convention)
+      tmp_ = rho_;
+      if (p_ > 0) tmp_.noalias() += Brp_ * pr;
+      avg_ = 0.5 * (xid_ + xid_prev_);
+      tmp_.noalias() -= Cr_ * avg_;
+      avg_ = 0.5 * (xi + xi_prev_);
+      tmp_.noalias() -= Kr_ * avg_;
+      S_ += dt_ * tmp_;
+      rho_ = opt_.observer_gain * (pm_ - pm0_ - S_);
+    }
+    f_.noalias() = Bpinv_ * rho_;
+    xi_prev_ = xi;
+    xid_prev_ = xid_;
+    ++steps_;
+  }
+
   Status status_ = Status::not_initialized;
   Options opt_{};
   StaticLeastSquaresCore<R, Q, P, ND, NY, NO> ls_;
@@ -141,7 +165,6 @@ class MomentumObserverCore {
   Mat<Q, R> Bpinv_;
   Mat<times(3, NO), R> U1_out_;
   Vec<R> pm_, avg_, pm0_, S_, rho_, tmp_, xi_prev_, xid_prev_, xid_;
-  Vec<P> p_prev_;
   Vec<Q> f_;
   Mat<Q, Q> fcov_;
   Vec<times(3, NO)> out_;
