@@ -1,0 +1,142 @@
+#pragma once
+// The estimation half of `proprio demo`, templated on the generated model and sensor-set types:
+// synthetic raw IMU samples -> the online raw-IMU helper (include/proprio/imu.hpp) -> the
+// measurement vector y of the generated sensor set -> the generated fixed-size Estimator.
+// This is the code path of a robot's real-time loop; only the ground truth around it is offline.
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <tuple>
+#include <utility>
+
+#include "demo.hpp"
+#include "proprio/proprio.hpp"
+
+namespace proprio::cli::demo {
+
+/// Raw IMU samples (MPU-9250-like, codegen::ImuSynthesizer) of the plates of a generated robot,
+/// turned into the sensor set's y by one proprio::ImuPlateTracker per IMU.
+template <class Info, class Sensors>
+class ImuFrontEnd {
+ public:
+  static constexpr int imus = Sensors::imus;
+  static constexpr int ny = measurement_rows_v<Sensors>;
+  using Measurement = Eigen::Matrix<double, ny, 1>;
+
+  ImuFrontEnd(const codegen::FemModel& model, std::uint64_t seed, codegen::ImuNoise noise = codegen::ImuNoise::mpu9250())
+      : plates_(plates_from_nodes(model, nodes(), names())), synth_(model, plates_, noise, seed) {
+    for (int i = 0; i < imus; ++i) {
+      const auto& p = plates_[static_cast<std::size_t>(i)];
+      // The IMU at rest reads gravity only: its tilt from that sample, heading 0 (not observable,
+      // and the same convention as the simulated mounting).
+      ImuAttitudeFilter f;
+      const codegen::ImuReading rest = synth_.rest_reading(static_cast<std::size_t>(i));
+      if (f.init_from_accel(rest.accel) != Status::ok)
+        throw codegen::Error("IMU " + p.name + ": its rest reading does not give an orientation");
+      ImuPlate plate{p.p_ij, p.p_jk};
+      if (trackers_[static_cast<std::size_t>(i)].init(plate, f.orientation()) != Status::ok)
+        throw codegen::Error("IMU " + p.name + ": invalid plate");
+    }
+  }
+
+  /// y for the full-order state (x, v, a) at one sample; `dt` the sample period.
+  const Measurement& measure(const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a, double dt) {
+    synth_.sample(x, v, a, readings_);
+    for (int i = 0; i < imus; ++i) {
+      const auto& r = readings_[static_cast<std::size_t>(i)];
+      RawImuSample s{r.accel, r.gyro};
+      auto& m = measurements_[static_cast<std::size_t>(i)];
+      if (trackers_[static_cast<std::size_t>(i)].update(s, dt, m) != Status::ok) m.valid = false;
+    }
+    mask_ = pack_measurements(measurements_, Sensors::rates, y_);
+    return y_;
+  }
+  ImuMask mask() const { return mask_; }
+  const std::vector<codegen::ImuPlate>& plates() const { return plates_; }
+
+ private:
+  static std::vector<std::array<int, 3>> nodes() {
+    std::vector<std::array<int, 3>> n;
+    for (const auto& p : Info::imu_plate_nodes) n.push_back({p[0], p[1], p[2]});
+    return n;
+  }
+  static std::vector<std::string> names() { return {Info::imu_names.begin(), Info::imu_names.end()}; }
+
+  std::vector<codegen::ImuPlate> plates_;
+  codegen::ImuSynthesizer synth_;
+  std::vector<codegen::ImuReading> readings_;
+  std::array<ImuPlateTracker, static_cast<std::size_t>(imus)> trackers_{};
+  std::array<ImuMeasurement, static_cast<std::size_t>(imus)> measurements_{};
+  Measurement y_ = Measurement::Zero();
+  ImuMask mask_{};
+};
+
+/// The generator's default noise of one case (docs/codegen.md, "Default noise").
+template <class Model, class Sensors>
+NoiseFor<Model, Sensors> default_noise() {
+  using N = NoiseFor<Model, Sensors>;
+  N n = N::make(Sensors::default_R_diagonal().asDiagonal(), Sensors::default_Qz_diagonal().asDiagonal(),
+                Sensors::default_Cf_diagonal().asDiagonal());
+  if (!n.valid()) throw codegen::Error(std::string("default noise of case ") + Model::name + " is not valid");
+  return n;
+}
+
+/// The default noise with the truncation term of MATH.md §6 added to R:
+///   R_eff = R + c (H U_2) diag(sigma_2) (H U_2)^T   (rates: c omega_1^2 on the velocity block).
+/// The Hankel values are in the reduction's weighted input units; c converts them to metres^2 by
+/// matching the retained part to the generator's prior (the one behind lambda, docs/codegen.md):
+///   c trace(H U_1 diag(sigma_1) U_1^T H^T) = trace(H U_1 (Kr^-1 / lambda) U_1^T H^T).
+template <class Model, class Sensors>
+NoiseFor<Model, Sensors> noise_with_truncation_term() {
+  NoiseFor<Model, Sensors> n = default_noise<Model, Sensors>();
+  const Eigen::MatrixXd hu1 = Sensors::HU1(), kr = Model::Kr();
+  const Eigen::VectorXd s1 = Model::hankel_values().head(Model::r);
+  const double prior = (hu1 * kr.llt().solve(hu1.transpose())).trace() / Sensors::lambda;
+  const double c = prior / (hu1 * s1.asDiagonal() * hu1.transpose()).trace();
+  const double w1 = 2.0 * 3.141592653589793 * Model::lowest_frequency_hz;
+  if (n.add_truncation_term(MeasurementLayout{Sensors::imus, Sensors::rates}, Sensors::HU2(), Model::sigma2(), c, c * w1 * w1) !=
+      Status::ok)
+    throw codegen::Error(std::string("truncation term of case ") + Model::name + " gives an invalid R");
+  return n;
+}
+
+/// Force directions the IMUs see above their noise (docs/demo.md): the right singular vectors of
+///   G = R_d^{-1/2} H U_1 Kr^{-1} U_1^T A_e * f_rms
+/// (a static force of the run's RMS size, mapped to the displacement measurements in units of
+/// their noise) with singular value >= 1, within the case's observable basis (MATH.md §7). An
+/// axial force on a slender body moves no IMU plate's orientation: it is observable in rank, not
+/// in practice. Returns 3 x k (orthonormal) and the singular values.
+template <class Model, class Sensors>
+std::pair<Eigen::MatrixXd, Eigen::VectorXd> visible_force_directions(double force_rms) {
+  const Eigen::MatrixXd hu1 = Sensors::HU1(), kr = Model::Kr(), brf = Model::Brf();
+  const Eigen::VectorXd r = Sensors::default_R_diagonal().tail(hu1.rows());  // displacement rows
+  const Eigen::MatrixXd G = r.cwiseSqrt().cwiseInverse().asDiagonal() * hu1 * kr.llt().solve(brf) * force_rms;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G * Model::observable_force_basis(), Eigen::ComputeFullV);
+  Eigen::Index k = 0;
+  while (k < svd.singularValues().size() && svd.singularValues()(k) >= 1.0) ++k;
+  return {Model::observable_force_basis() * svd.matrixV().leftCols(k), svd.singularValues()};
+}
+
+/// Output rows of U_1 of a generated case, as a dynamic matrix (for check_generated_is_current).
+template <class Model>
+Eigen::MatrixXd generated_U1_out() {
+  return Model::U1_out();
+}
+
+template <class Info>
+std::vector<int> output_nodes() {
+  return {Info::output_nodes.begin(), Info::output_nodes.end()};
+}
+
+/// Wall-clock time of one call, ns.
+template <class F>
+double timed_ns(F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace proprio::cli::demo

@@ -1,0 +1,293 @@
+// The offline half of `proprio demo`: robot runs, ground truth, metrics, figures, VTU series.
+// The metrics are defined in docs/demo.md; each is computed from the run.
+#include <Eigen/CholmodSupport>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "cli.hpp"
+#include "demo.hpp"
+#include "proprio/codegen/emit.hpp"
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/vtu.hpp"
+
+namespace proprio::cli::demo {
+
+namespace {
+
+std::string read_bytes(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw codegen::Error("cannot read robot file " + file.string());
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string hex64(std::uint64_t v) {
+  std::ostringstream s;
+  s << std::hex << std::setw(16) << std::setfill('0') << v;
+  return s.str();
+}
+
+}  // namespace
+
+RobotRun load_robot_run(const std::filesystem::path& file, const std::vector<std::string>& cases) {
+  RobotRun run;
+  run.file = file;
+  run.model = load_model(file.string(), &run.spec);
+  run.source_hash = "fnv1a64:" + hex64(codegen::fnv1a64(read_bytes(file)));
+  codegen::RobotReductionOptions options = codegen::robot_reduction_options(run.spec);
+  options.cases = cases;
+  options.compute_errors = false;  // `proprio reduce` reports them; the demo measures the estimators
+  const codegen::ReductionResult reduced = codegen::reduce_robot(run.model, options, [&](std::string_view stage, double x) {
+    progress(run.spec.name + ": " + std::string(stage) + " " + std::to_string(static_cast<int>(100 * x)) + "%");
+  });
+  progress(run.spec.name + ": disturbance spaces K^-1 A_e");
+  Eigen::CholmodSupernodalLLT<codegen::SparseMatrix> K(run.model.K);
+  if (K.info() != Eigen::Success) throw codegen::Error(run.spec.name + ": K is not positive definite (is the model clamped?)");
+  for (const auto& m : reduced.models) {
+    run.reduced[m.name] = m;
+    const Eigen::MatrixXd Ae(run.model.contacts.at(static_cast<std::size_t>(run.model.contact_index(m.name))).A_e);
+    run.Phi[m.name] = K.solve(Ae);
+  }
+  progress("");
+  return run;
+}
+
+void check_generated_is_current(const RobotRun& run, const std::string& generated_hash, int generated_n,
+                                const std::string& case_name, const Eigen::MatrixXd& U1_out,
+                                const std::vector<int>& output_nodes) {
+  const std::string fix = " Regenerate the committed headers: proprio generate " + run.file.string() +
+                          " --out generated --no-full (docs/codegen.md).";
+  if (generated_hash != run.source_hash)
+    throw codegen::Error("generated/proprio/robots/" + run.spec.name + " was made from another version of " +
+                         run.file.filename().string() + " (" + generated_hash + ", the file is " + run.source_hash + ")." + fix);
+  if (generated_n != run.model.n())
+    throw codegen::Error("generated/proprio/robots/" + run.spec.name + " has n = " + std::to_string(generated_n) +
+                         " free dofs, the mesh made here has " + std::to_string(run.model.n()) + " (another gmsh version?)." + fix);
+  const codegen::ReducedModel& m = run.reduced.at(case_name);
+  if (U1_out.cols() != m.r)
+    throw codegen::Error("generated case " + case_name + " has r = " + std::to_string(U1_out.cols()) + ", the reduction gives " +
+                         std::to_string(m.r) + "." + fix);
+  Eigen::MatrixXd rows(U1_out.rows(), m.r);
+  for (std::size_t o = 0; o < output_nodes.size(); ++o)
+    for (int c = 0; c < 3; ++c) {
+      const int i = free_dof(run.model, output_nodes[o], c);
+      rows.row(3 * static_cast<Eigen::Index>(o) + c) = i < 0 ? Eigen::RowVectorXd::Zero(m.r) : Eigen::RowVectorXd(m.U1.row(i));
+    }
+  const double diff = (rows - U1_out).norm() / std::max(U1_out.norm(), 1e-300);
+  if (!(diff <= 1e-6))
+    throw codegen::Error("generated case " + case_name + " does not match this generator's reduction (relative difference " +
+                         std::to_string(diff) + " of U_1 at the output nodes)." + fix);
+}
+
+int free_dof(const codegen::FemModel& model, int node, int c) {
+  return model.free_of_global.at(static_cast<std::size_t>(3 * node + c));
+}
+
+int nearest_node(const codegen::FemModel& model, const Eigen::Vector3d& point) {
+  Eigen::Index best = 0;
+  (model.mesh.nodes.colwise() - point).colwise().squaredNorm().minCoeff(&best);
+  return static_cast<int>(best);
+}
+
+std::vector<codegen::ImuPlate> plates_from_nodes(const codegen::FemModel& model,
+                                                 const std::vector<std::array<int, 3>>& nodes,
+                                                 const std::vector<std::string>& names) {
+  std::vector<codegen::ImuPlate> plates;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    codegen::ImuPlate p;
+    p.name = names.at(i);
+    p.nodes = nodes[i];
+    const auto x = [&](int k) { return Eigen::Vector3d(model.mesh.nodes.col(nodes[i][static_cast<std::size_t>(k)])); };
+    p.site = (x(0) + x(1) + x(2)) / 3.0;
+    p.p_ij = x(0) - x(1);
+    p.p_jk = x(1) - x(2);
+    plates.push_back(p);
+  }
+  return plates;
+}
+
+void run_ground_truth(const codegen::FemModel& model, const codegen::InputSeries& inputs,
+                      const std::function<void(long, const Eigen::VectorXd&, const Eigen::VectorXd&,
+                                               const Eigen::VectorXd&)>& observer) {
+  Eigen::VectorXd v_prev = Eigen::VectorXd::Zero(model.n()), a(model.n());
+  codegen::ScenarioOptions options;
+  options.observer = [&](long k, const codegen::PmiSimulator& sim) {
+    if (k == 0) a.setZero();
+    else a = (sim.v() - v_prev) / sim.dt();
+    v_prev = sim.v();
+    observer(k, sim.x(), sim.v(), a);
+  };
+  codegen::simulate(model, inputs, {}, options);
+}
+
+// ---- metrics --------------------------------------------------------------------------------
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+std::string fmt(double v, int digits) {
+  std::ostringstream s;
+  s << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::vector<double> component(const std::vector<Eigen::Vector3d>& v, int c, double scale) {
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (const auto& e : v) out.push_back(scale * e[c]);
+  return out;
+}
+
+nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const std::vector<Eigen::Vector3d>& est,
+                             const Eigen::MatrixXd& observable, double dt, double settle_s) {
+  const Eigen::Matrix3d P = observable * observable.transpose();  // orthonormal basis: projector
+  const std::size_t k0 = static_cast<std::size_t>(std::ceil(settle_s / dt - 1e-9));
+  Eigen::Array3d err2 = Eigen::Array3d::Zero(), ref2 = Eigen::Array3d::Zero();
+  std::size_t count = 0;
+  for (std::size_t k = k0; k < truth.size(); ++k) {
+    const Eigen::Vector3d f = P * truth[k], e = P * est[k] - f;
+    err2 += e.array().square();
+    ref2 += f.array().square();
+    ++count;
+  }
+  // delay: the lag (0..300 ms) that maximises the correlation of the estimate with the truth
+  const long max_lag = std::lround(0.3 / dt);
+  long best_lag = 0;
+  double best = -1e300;
+  for (long lag = 0; lag <= max_lag; ++lag) {
+    double c = 0.0;
+    for (std::size_t k = k0; k + static_cast<std::size_t>(lag) < truth.size(); ++k)
+      c += (P * truth[k]).dot(P * est[k + static_cast<std::size_t>(lag)]);
+    c /= static_cast<double>(std::max<std::size_t>(1, truth.size() - k0 - static_cast<std::size_t>(lag)));
+    if (c > best) best = c, best_lag = lag;
+  }
+  nlohmann::json per_axis = nlohmann::json::object();
+  const char* axes[3] = {"x", "y", "z"};
+  for (int c = 0; c < 3; ++c)
+    per_axis[axes[c]] = ref2[c] > 0.0 ? nlohmann::json(std::sqrt(err2[c] / ref2[c])) : nlohmann::json(nullptr);
+  return {{"force_rel_rms_error", {{"total", std::sqrt(err2.sum() / std::max(ref2.sum(), 1e-300))}, {"per_axis", per_axis}}},
+          {"force_rms_error_n", std::sqrt(err2.sum() / static_cast<double>(std::max<std::size_t>(1, count)))},
+          {"force_rms_n", std::sqrt(ref2.sum() / static_cast<double>(std::max<std::size_t>(1, count)))},
+          {"force_delay_ms", 1e3 * static_cast<double>(best_lag) * dt},
+          {"observable_force_directions", observable.cols()}};
+}
+
+nlohmann::json shape_metrics(const Trace& trace, int nodes, double settle_s, bool projected) {
+  const auto& err = projected ? trace.shape_err2_projected : trace.shape_err2;
+  const std::size_t k0 = static_cast<std::size_t>(std::ceil(settle_s / trace.dt - 1e-9));
+  double e = 0.0, n = 0.0;
+  std::size_t count = 0;
+  for (std::size_t k = k0; k < err.size(); ++k, ++count) e += err[k], n += trace.shape_norm2[k];
+  return {{"shape_rel_rms_error", std::sqrt(e / std::max(n, 1e-300))},
+          {"shape_rms_error_m", std::sqrt(e / static_cast<double>(std::max<std::size_t>(1, count) * static_cast<std::size_t>(nodes)))},
+          {"shape_rms_m", std::sqrt(n / static_cast<double>(std::max<std::size_t>(1, count) * static_cast<std::size_t>(nodes)))}};
+}
+
+nlohmann::json identification_metrics(const Trace& trace, double grace_s) {
+  const std::size_t grace = static_cast<std::size_t>(std::lround(grace_s / trace.dt));
+  std::size_t counted = 0, right = 0, changes = 0;
+  double latency_sum = 0.0;
+  std::size_t since = 0, change_at = 0;
+  bool waiting = false;
+  for (std::size_t k = 0; k < trace.case_true.size(); ++k) {
+    if (k > 0 && trace.case_true[k] != trace.case_true[k - 1]) {
+      since = 0, change_at = k, waiting = true, ++changes;
+    }
+    if (waiting && trace.case_est[k] == trace.case_true[k]) {
+      latency_sum += static_cast<double>(k - change_at) * trace.dt;
+      waiting = false;
+    }
+    if (k > 0 && since >= grace && trace.case_true[k] >= 0) {
+      ++counted;
+      if (trace.case_est[k] == trace.case_true[k]) ++right;
+    }
+    ++since;
+  }
+  // a change never identified counts with the time to the end of the run
+  if (waiting) latency_sum += static_cast<double>(trace.case_true.size() - change_at) * trace.dt;
+  return {{"case_identification_accuracy", counted ? static_cast<double>(right) / static_cast<double>(counted) : 0.0},
+          {"switch_latency_ms", changes ? 1e3 * latency_sum / static_cast<double>(changes) : 0.0},
+          {"contact_changes", changes},
+          {"identification_grace_ms", 1e3 * grace_s}};
+}
+
+// ---- figures --------------------------------------------------------------------------------
+
+std::filesystem::path plot(const std::filesystem::path& dir, const std::string& stem, const std::string& title,
+                           const std::string& xlabel, const std::vector<Panel>& panels) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path dat = dir / (stem + ".dat"), gp = dir / (stem + ".gp"), png = dir / (stem + ".png");
+  {
+    std::ofstream out(dat);
+    out << std::setprecision(9);
+    int block = 0;
+    for (const Panel& p : panels)
+      for (const Curve& c : p.curves) {
+        if (block++ > 0) out << "\n\n";  // gnuplot data blocks, selected by `index`
+        out << "# " << c.title << "\n";
+        for (std::size_t i = 0; i < c.x.size(); ++i) out << c.x[i] << ' ' << c.y[i] << '\n';
+      }
+    if (!out) throw codegen::Error("cannot write " + dat.string());
+  }
+  {
+    std::ofstream out(gp);
+    const int rows = static_cast<int>(panels.size());
+    out << "set terminal pngcairo size 1000," << 260 * rows + 80 << " font 'sans,10'\n"
+        << "set output '" << png.filename().string() << "'\n"
+        << "set multiplot layout " << rows << ",1 title '" << title << "'\n"
+        << "set grid\nset key outside right\n";
+    int block = 0;
+    for (std::size_t r = 0; r < panels.size(); ++r) {
+      out << "set ylabel '" << panels[r].ylabel << "'\n";
+      out << (r + 1 == panels.size() ? "set xlabel '" + xlabel + "'\n" : "unset xlabel\n");
+      out << "plot ";
+      for (std::size_t c = 0; c < panels[r].curves.size(); ++c, ++block)
+        out << (c ? ", " : "") << "'" << dat.filename().string() << "' index " << block << " using 1:2 with "
+            << panels[r].curves[c].style << " title '" << panels[r].curves[c].title << "'";
+      out << "\n";
+    }
+    out << "unset multiplot\n";
+    if (!out) throw codegen::Error("cannot write " + gp.string());
+  }
+  const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + gp.filename().string() + "' 2>&1";
+  if (std::system(("command -v gnuplot >/dev/null 2>&1")) != 0)
+    throw codegen::Error("gnuplot is not installed (Debian package gnuplot-nox; ./bootstrap installs it): the demo's figures need it");
+  if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(png) || std::filesystem::file_size(png) == 0)
+    throw codegen::Error("gnuplot failed on " + gp.string());
+  return png;
+}
+
+// ---- VTU ------------------------------------------------------------------------------------
+
+ShapeSeries::ShapeSeries(const codegen::FemModel& model, std::filesystem::path dir, std::string stem)
+    : model_(model), dir_(std::move(dir)), stem_(std::move(stem)) {
+  std::filesystem::create_directories(dir_ / stem_);
+}
+
+void ShapeSeries::add(double t, long k, const Eigen::VectorXd& x_true, const Eigen::VectorXd& x_est) {
+  std::ostringstream name;
+  name << stem_ << "/step_" << std::setw(6) << std::setfill('0') << k << ".vtu";
+  codegen::write_vtu(dir_ / name.str(), model_.mesh,
+                     {{"true_displacement", codegen::nodal_displacement(model_, x_true)},
+                      {"estimated_displacement", codegen::nodal_displacement(model_, x_est)},
+                      {"error", codegen::nodal_displacement(model_, x_est - x_true)}});
+  entries_.push_back({t, name.str()});
+}
+
+std::filesystem::path ShapeSeries::finish() {
+  const std::filesystem::path pvd = dir_ / (stem_ + ".pvd");
+  codegen::write_pvd(pvd, entries_);
+  return pvd;
+}
+
+}  // namespace proprio::cli::demo
