@@ -71,16 +71,23 @@ Eigen::VectorXd hankel_from_factors(const Eigen::MatrixXd& Rc, const Eigen::Matr
 SubspaceBalance balance_in_subspace(const Eigen::MatrixXd& Kv, const Eigen::MatrixXd& Bv,
                                     const Eigen::MatrixXd& Gout, double alpha, double beta, int ncols) {
   const Eigen::Index k = Kv.rows();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (Kv + Kv.transpose()));
-  if (eig.info() != Eigen::Success) throw ReductionError("reduce: eigen-decomposition of the projected K failed");
   SubspaceBalance out;
-  out.omega2 = eig.eigenvalues();
-  if (k > 0 && out.omega2(0) <= 0.0)
+  // Already modal (the dense route passes diag(lambda)): Psi = I, no O(k^3) eigen-decomposition.
+  const bool modal = Kv.isDiagonal(0.0);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+  if (modal) {
+    out.omega2 = Kv.diagonal();
+  } else {
+    eig.compute(0.5 * (Kv + Kv.transpose()));
+    if (eig.info() != Eigen::Success) throw ReductionError("reduce: eigen-decomposition of the projected K failed");
+    out.omega2 = eig.eigenvalues();
+  }
+  if (k > 0 && out.omega2.minCoeff() <= 0.0)
     throw ReductionError("reduce: K is not positive definite on the reduction basis (is the model clamped?)");
-  const Eigen::MatrixXd& Psi = eig.eigenvectors();
-  const Eigen::MatrixXd Bm = Psi.transpose() * Bv;
+  const Eigen::MatrixXd Psi = modal ? Eigen::MatrixXd::Identity(k, k) : eig.eigenvectors();
+  const Eigen::MatrixXd Bm = modal ? Bv : Eigen::MatrixXd(Psi.transpose() * Bv);
   const Eigen::MatrixXd G = Bm * Bm.transpose();
-  const Eigen::MatrixXd H = Psi.transpose() * Gout * Psi;
+  const Eigen::MatrixXd H = modal ? Gout : Eigen::MatrixXd(Psi.transpose() * Gout * Psi);
   Eigen::MatrixXd Dc, Do;
   modal_gramian_blocks(out.omega2, alpha, beta, G, H, Dc, Do);
   const Eigen::MatrixXd Rc = psd_factor(Dc);
@@ -93,7 +100,8 @@ SubspaceBalance balance_in_subspace(const Eigen::MatrixXd& Kv, const Eigen::Matr
   if (cols > 0) {
     // U = S Y Sigma^{-1/2} with S = V Psi Rc: T = Psi Rc Y_1 Sigma_1^{-1/2}.
     Eigen::VectorXd inv_sqrt = out.sigma.head(cols).cwiseSqrt().cwiseInverse();
-    out.T = Psi * (Rc * (svd.matrixV().leftCols(cols) * inv_sqrt.asDiagonal()));
+    out.T = Rc * (svd.matrixV().leftCols(cols) * inv_sqrt.asDiagonal());
+    if (!modal) out.T = (Psi * out.T).eval();
   } else {
     out.T.resize(k, 0);
   }

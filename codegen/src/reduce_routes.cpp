@@ -29,8 +29,9 @@ ReductionRoute parse_route(std::string_view name) {
   if (name == "adi")
     throw ReductionError(
         "reduce: route 'adi' is not provided: with the default all-positions output the observability "
-        "equation has a rank-n right-hand side, and the Ritz route is faster at every measured size "
-        "(docs/reduction.md); use 'ritz' or 'dense'");
+        "equation has a rank-n right-hand side, and one ADI shift (a complex sparse LU of s^2 M + s C + K) "
+        "already costs 3x the whole Ritz reduction at 96,636 dof (docs/reduction.md, docs/performance.md); "
+        "use 'ritz' or 'dense'");
   throw ReductionError("reduce: unknown route '" + std::string(name) + "' (expected dense, ritz or auto)");
 }
 
