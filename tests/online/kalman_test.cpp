@@ -210,6 +210,43 @@ TEST(AugmentedKalman, GateRejectsOutliersAndCounts) {
   EXPECT_EQ(kf.rejections(), static_cast<std::uint64_t>(AugmentedKalmanOptions{}.max_consecutive_rejections + 1));
 }
 
+// A real new contact (a force step) on a settled filter whose random walk is slow (small C_f):
+// the gate rejects max_consecutive_rejections samples, then the forced update inflates P^- (see
+// augmented_kalman.hpp) and the filter re-converges at once. Without the inflation it stays
+// overconfident and rejects most of the following samples (about 950 of 2000, measured).
+void persistent_change_reconverges(bool compress) {
+  AugmentedKalmanOptions o;
+  o.compress_measurement = compress;
+  SynKF kf(diagonal_noise<SynNoise>(1e-4, 1e-14, 1e-8), o);
+  ASSERT_EQ(kf.status(), Status::ok);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  const Vec<2> p(0.1, 0.2);
+  for (int k = 0; k < 1000; ++k) {
+    truth.step(Vec<3>::Zero(), p);
+    ASSERT_EQ(kf.step(truth.measure(), p), Status::ok) << "settling, step " << k;
+  }
+  const Vec<3> f(0.5, -0.3, 0.8);
+  const int nmax = o.max_consecutive_rejections;
+  for (int k = 0; k < 2000; ++k) {
+    truth.step(f, p);
+    const Status st = kf.step(truth.measure(), p);
+    if (k < nmax) {
+      ASSERT_EQ(st, Status::outlier_rejected) << "step " << k << " after the change";
+    } else {  // k == nmax is the forced update
+      ASSERT_EQ(st, Status::ok) << "step " << k << " after the change";
+      if (k >= nmax + 5) {
+        ASSERT_LT((kf.force() - f).norm(), 0.05 * f.norm()) << "step " << k;
+      }
+    }
+  }
+  EXPECT_EQ(kf.rejections(), static_cast<std::uint64_t>(nmax + 1));  // the forced sample counts too
+  EXPECT_TRUE(is_spd(kf.core().covariance()));
+}
+
+TEST(AugmentedKalman, ForcedUpdateAfterPersistentChangeReconverges) { persistent_change_reconverges(true); }
+TEST(AugmentedKalman, ForcedUpdateReconvergesOnTheGeneralPath) { persistent_change_reconverges(false); }
+
 TEST(Noise, ValidatedAtConstruction) {
   SynNoise::RMatrix R = SynNoise::RMatrix::Identity();
   R(0, 0) = -1.0;

@@ -24,8 +24,8 @@ inline void run_soak(long steps, long checks) {
   std::mt19937 gen(3);
   std::normal_distribution<double> n(0.0, 1.0);
   Vec<3> f = Vec<3>::Zero();
-  double worst_error = 0.0;
-  long failures = 0;
+  double worst_error = 0.0, truth_ms = 0.0;
+  long failures = 0, checked = 0;
   for (long k = 0; k < steps; ++k) {
     if (k % 5000 == 0) f = Vec<3>(n(gen), n(gen), n(gen));  // piecewise-constant contact force
     const Vec<2> p(std::sin(1e-3 * k), std::cos(7e-4 * k));
@@ -37,11 +37,17 @@ inline void run_soak(long steps, long checks) {
       const Eigen::MatrixXd P = kf.core().covariance();
       ASSERT_TRUE(is_spd(P)) << "covariance lost definiteness at step " << k;
       ASSERT_TRUE(kf.core().state().allFinite());
-      worst_error = std::max(worst_error, (kf.xi() - truth.xi()).norm() / std::max(1e-12, truth.xi().norm()));
+      // Absolute error against the run's RMS shape (below): relative to the instantaneous |xi|,
+      // a check that lands where the shape passes near zero says nothing about boundedness (the
+      // 10^7-step run's worst instantaneous relative error was 5.4 %, at such a point).
+      worst_error = std::max(worst_error, (kf.xi() - truth.xi()).norm());
+      truth_ms += truth.xi().squaredNorm();
+      ++checked;
     }
   }
   EXPECT_EQ(failures, 0);
-  EXPECT_LT(worst_error, 0.05);
+  const double truth_rms = std::sqrt(truth_ms / static_cast<double>(std::max(1L, checked)));
+  EXPECT_LT(worst_error, 0.02 * truth_rms) << "worst |xi^ - xi| " << worst_error << ", RMS |xi| " << truth_rms;
 }
 
 }  // namespace proprio_test

@@ -16,7 +16,13 @@
 // of R by the identity, which is exactly the update with those rows removed.
 // Outliers: chi-square gate on nu^T S^-1 nu (dof = active rows); a rejected sample keeps the
 // prediction and is counted; after max_consecutive_rejections in a row the update is forced,
-// because a persistent change (a real new contact) is not an outlier.
+// because a persistent change (a real new contact) is not an outlier. By then the prediction has
+// run max_consecutive_rejections samples without data and P^- is known to be too small for the
+// innovation, so the forced update first inflates P^- by lambda = nu^T S^-1 nu / dof (one step of
+// a fading-memory filter, lambda > 1 only): the innovation is then taken at the weight its size
+// calls for, state and force re-converge at once instead of being rejected again and again.
+// (In the compressed path the statistic is the in-range part nu_c^T S_c^-1 nu_c / n_c: the
+// out-of-range part |L_w^T y|^2 does not depend on P and no inflation can explain it.)
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -105,23 +111,26 @@ class AugmentedKalmanCore {
     build_hz(s.HU1, lay_, Hz_);
 
     // Compression of the full measurement to its sufficient statistic (see header comment).
-    const Eigen::MatrixXd Rd = R_;
-    Eigen::LLT<Eigen::MatrixXd> rllt(Rd);
+    // Fixed-size temporaries: for fixed sizes the construction needs no heap either (the
+    // largest, ny x ny, live on the stack: 18 KiB each at ny = 48).
+    Eigen::LLT<Mat<NY, NY>> rllt(R_);
     if (rllt.info() != Eigen::Success) return status_ = Status::invalid_noise;
-    const Eigen::MatrixXd Rinv = rllt.solve(Eigen::MatrixXd::Identity(ny_, ny_));
-    const Eigen::MatrixXd Hc = Eigen::MatrixXd(Hz_).middleCols(c0_, nc_);
-    const Eigen::MatrixXd info = Hc.transpose() * Rinv * Hc;
-    Eigen::LLT<Eigen::MatrixXd> illt(info);
+    const Mat<NY, NY> Rinv = rllt.solve(Mat<NY, NY>::Identity(ny_, ny_));
+    const Mat<NY, NC> Hc = Hz_.template block<NY, NC>(0, c0_, ny_, nc_);
+    const Mat<NY, NC> RinvHc = Rinv * Hc;
+    const Mat<NC, NC> info = Hc.transpose() * RinvHc;
+    Eigen::LLT<Mat<NC, NC>> illt(info);
     if (illt.info() != Eigen::Success) return status_ = Status::numerical_failure;  // H U_1 rank deficient
-    const Eigen::MatrixXd Rc = illt.solve(Eigen::MatrixXd::Identity(nc_, nc_));
+    const Mat<NC, NC> Rc = illt.solve(Mat<NC, NC>::Identity(nc_, nc_));
     Rc_ = 0.5 * (Rc + Rc.transpose());
-    Cc_ = Rc * Hc.transpose() * Rinv;
-    Eigen::MatrixXd W = Rinv - Rinv * Hc * Rc * Hc.transpose() * Rinv;
-    W = 0.5 * (W + W.transpose()).eval();
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(W);
+    Cc_.noalias() = Rc_ * RinvHc.transpose();
+    Mat<NY, NY> W = Rinv;
+    W.noalias() -= RinvHc * Cc_;
+    const Mat<NY, NY> Ws = 0.5 * (W + W.transpose());
+    Eigen::SelfAdjointEigenSolver<Mat<NY, NY>> es(Ws);
     const Eigen::Index nw = ny_ - nc_;
-    const Eigen::VectorXd ev = es.eigenvalues().tail(nw).cwiseMax(0.0);
-    LwT_ = ev.cwiseSqrt().asDiagonal() * es.eigenvectors().rightCols(nw).transpose();
+    const Vec<NW> ev = es.eigenvalues().template segment<NW>(nc_, nw).cwiseMax(0.0);
+    LwT_.noalias() = ev.cwiseSqrt().asDiagonal() * es.eigenvectors().template block<NY, NW>(0, nc_, ny_, nw).transpose();
     double logdet_r = 0.0, logdet_info = 0.0;
     for (Eigen::Index i = 0; i < ny_; ++i) logdet_r += 2.0 * std::log(rllt.matrixLLT()(i, i));
     for (Eigen::Index i = 0; i < nc_; ++i) logdet_info += 2.0 * std::log(illt.matrixLLT()(i, i));
@@ -148,6 +157,7 @@ class AugmentedKalmanCore {
     P_.diagonal().head(z_).setConstant(opt_.initial_state_variance);
     P_.diagonal().tail(q_).setConstant(opt_.initial_force_variance);
     rejections_ = consecutive_ = steps_ = 0;
+    forced_ = false;
     nis_ = 0.0; loglik_ = 0.0;
   }
 
@@ -246,8 +256,10 @@ class AugmentedKalmanCore {
 
   bool gate_enabled() const noexcept { return opt_.gate_probability < 1.0; }
 
-  /// Returns true when the sample is rejected (state set to the prediction).
+  /// Returns true when the sample is rejected (state set to the prediction). Sets forced_ when
+  /// the sample is taken only because max_consecutive_rejections were reached.
   bool gate(int dof) noexcept {
+    forced_ = false;
     if (!gate_enabled() || !(nis_ > gate_(dof))) {
       consecutive_ = 0;
       return false;
@@ -255,9 +267,18 @@ class AugmentedKalmanCore {
     ++rejections_;
     if (++consecutive_ > opt_.max_consecutive_rejections) {
       consecutive_ = 0;
+      forced_ = true;
       return false;  // forced update
     }
     return true;
+  }
+
+  /// Forced update (header comment): P^- *= lambda when lambda > 1. Returns true if it did.
+  bool inflate_if_forced(double lambda) noexcept {
+    const bool inflate = forced_ && lambda > 1.0;
+    forced_ = false;
+    if (inflate) Pp_ *= lambda;
+    return inflate;
   }
 
   template <class DY>
@@ -281,6 +302,11 @@ class AugmentedKalmanCore {
         X_ = Xp_;
         P_ = Pp_;
         return Status::outlier_rejected;
+      }
+      if (inflate_if_forced(wc_.squaredNorm() / nc_)) {
+        Sc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
+        lltc_.compute(Sc_);
+        if (lltc_.info() != Eigen::Success) return Status::numerical_failure;
       }
     }
     // K^T = S_c^-1 (P^- Hc^T)^T, Hc selecting rows c0..c0+nc of X.
@@ -336,6 +362,13 @@ class AugmentedKalmanCore {
         P_ = Pp_;
         return Status::outlier_rejected;
       }
+      if (inflate_if_forced(nis_ / active)) {
+        PHt_.noalias() = Pp_.template leftCols<Z>(z_) * Hm_.transpose();
+        S_ = Rm_;
+        S_.noalias() += Hm_ * PHt_.template topRows<Z>(z_);
+        llt_.compute(S_);
+        if (llt_.info() != Eigen::Success) return Status::numerical_failure;
+      }
     }
     KT_ = PHt_.transpose();
     llt_.solveInPlace(KT_);
@@ -373,6 +406,7 @@ class AugmentedKalmanCore {
   Mat<X, X> P_;
   std::uint64_t rejections_ = 0, steps_ = 0;
   int consecutive_ = 0;
+  bool forced_ = false;
   double nis_ = 0.0, loglik_ = 0.0;
   // workspaces
   Vec<X> Xp_;

@@ -1,10 +1,11 @@
 // Test robot with a full-order model, for switching and case identification: a clamped chain
 // of 10 nodes x 3 directions (n = 30), lumped masses, springs of different stiffness per
-// direction, Rayleigh damping. Contact case G loads node G with a 3-component force (A_e = the
-// node's three unit columns). Each case's basis U_G (n x 9) is the Ritz basis of MATH.md §3:
-// the 6 lowest modes plus the static correction K^-1 A_e, M-orthonormalized. Two IMUs on plates
-// (nodes 2,3,4) and (7,8,9): H rows u_i - u_j, u_j - u_k (MATH.md (4.3)). Output node: the tip.
-// Transfers T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (MATH.md §8).
+// direction, Rayleigh damping. A contact case loads one node with a 3-component force (A_e = the
+// node's three unit columns); nodes are numbered from 0 (node 0 next to the clamp, node 9 the
+// tip): case 0 loads node 2, case 1 node 7, case 2 node 9. Each case's basis U (n x 9) is the
+// Ritz basis of MATH.md §3: the 6 lowest modes plus the static correction K^-1 A_e,
+// M-orthonormalized. Two IMUs on plates (nodes 1,2,3) and (6,7,8): H rows u_i - u_j, u_j - u_k
+// (MATH.md (4.3)). Output node: the tip. Transfers T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (§8).
 #pragma once
 
 #include <Eigen/Dense>
@@ -111,8 +112,14 @@ struct ChainImus {
   static Eigen::Matrix<double, 12, 9> HU1() { return ChainFull::get().H * Case::U(); }
 };
 
-using Chain0 = ChainCase<3, 0>;
-using Chain1 = ChainCase<6, 1>;
+// The contact nodes are chosen so that the IMUs tell the cases apart. An IMU sees only the strain
+// across its plate, and the static response of this clamped chain to a load at node c grows
+// linearly up to c and is flat beyond it: loads at nodes 3 and 6 (the session-1 choice) both strain
+// all of plate (1,2,3) and none of plate (6,7,8), so those two cases were indistinguishable and
+// case identification picked either. Node 2 strains only the first pair of plate 1, node 7 all of
+// plate 1 and the first pair of plate 2, node 9 both plates: three independent patterns.
+using Chain0 = ChainCase<2, 0>;
+using Chain1 = ChainCase<7, 1>;
 using Chain2 = ChainCase<9, 2>;
 
 struct ChainCases {

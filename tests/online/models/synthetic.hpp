@@ -11,6 +11,7 @@
 #include <random>
 
 #include "models/pmi.hpp"
+#include "proprio/model.hpp"
 
 namespace proprio_test {
 
@@ -23,6 +24,41 @@ inline Eigen::MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, unsig
   return m;
 }
 
+/// The synthetic reduced model as dynamic-size data: one code path (and one instantiation) for
+/// every size; the fixed-size model types below copy it, so both paths see identical numbers.
+inline proprio::DynamicModel synthetic_model(int r, int q, int p, int no, unsigned seed, double dt = 1e-3) {
+  proprio::DynamicModel m;
+  m.dt = dt;
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(random_matrix(r, r, seed));
+  const Eigen::MatrixXd V = qr.householderQ();
+  Eigen::VectorXd w2(r);
+  for (int i = 0; i < r; ++i) w2(i) = std::pow(2.0 * M_PI * 5.0 * (i + 1), 2);
+  m.Mr = Eigen::MatrixXd::Identity(r, r);
+  const Eigen::MatrixXd K = V * w2.asDiagonal() * V.transpose();
+  m.Kr = 0.5 * (K + K.transpose());
+  m.Cr = 1.0 * m.Mr + 2e-4 * m.Kr;
+  m.Brf = random_matrix(r, q, seed + 1) * 10.0;
+  m.Brp = random_matrix(r, p, seed + 2) * 10.0;
+  m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
+  m.U1_out = random_matrix(3 * no, r, seed + 3) * 0.01;
+  m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
+  pmi_discretize(m);
+  return m;
+}
+
+/// Copies dynamic model data into fixed-size data (sizes must match).
+template <class Data>
+Data fixed_model(const proprio::DynamicModel& d) {
+  Data m;
+  m.A1 = d.A1; m.Af = d.Af; m.Ap = d.Ap; m.Mr = d.Mr; m.Cr = d.Cr; m.Kr = d.Kr;
+  m.Brf = d.Brf; m.Brp = d.Brp; m.projection_gain = d.projection_gain;
+  m.U1_out = d.U1_out; m.Phi_out = d.Phi_out; m.dt = d.dt; m.contact_case = d.contact_case;
+  return m;
+}
+
+/// H U_1 of a synthetic sensor set with m IMUs (6m x r).
+inline Eigen::MatrixXd synthetic_hu1(int m, int r, unsigned seed) { return random_matrix(6 * m, r, seed); }
+
 template <int R, int Q, int P, int NO = 1, unsigned Seed = 1>
 struct Synthetic : ModelFromData<Synthetic<R, Q, P, NO, Seed>, R, Q, P, NO> {
   using Data = proprio::ModelData<R, Q, P, NO>;
@@ -30,25 +66,7 @@ struct Synthetic : ModelFromData<Synthetic<R, Q, P, NO, Seed>, R, Q, P, NO> {
   static constexpr const char* name = "synthetic";
   static constexpr int contact_case = 0;
   static const Data& data() {
-    static const Data d = [] {
-      Data m;
-      m.dt = dt;
-      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(random_matrix(R, R, Seed));
-      const Eigen::MatrixXd V = qr.householderQ();
-      Eigen::VectorXd w2(R);
-      for (int i = 0; i < R; ++i) w2(i) = std::pow(2.0 * M_PI * 5.0 * (i + 1), 2);
-      m.Mr.setIdentity();
-      m.Kr = V * w2.asDiagonal() * V.transpose();
-      m.Kr = (0.5 * (m.Kr + m.Kr.transpose())).eval();
-      m.Cr = 1.0 * m.Mr + 2e-4 * m.Kr;
-      m.Brf = random_matrix(R, Q, Seed + 1) * 10.0;
-      m.Brp = random_matrix(R, P, Seed + 2) * 10.0;
-      m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
-      m.U1_out = random_matrix(3 * NO, R, Seed + 3) * 0.01;
-      m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
-      pmi_discretize(m);
-      return m;
-    }();
+    static const Data d = fixed_model<Data>(synthetic_model(R, Q, P, NO, Seed, dt));
     return d;
   }
 };
@@ -61,7 +79,7 @@ struct SyntheticImus {
   static constexpr bool observable = 6 * M >= Model::r;
   static constexpr int pressures = Model::p;
   static const Eigen::Matrix<double, 6 * M, Model::r>& HU1() {
-    static const Eigen::Matrix<double, 6 * M, Model::r> h = random_matrix(6 * M, Model::r, Seed);
+    static const Eigen::Matrix<double, 6 * M, Model::r> h = synthetic_hu1(M, Model::r, Seed);
     return h;
   }
 };
