@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <new>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -94,72 +95,100 @@ void timed_loop(benchmark::State& state, int samples, Step&& step) {
   state.counters["allocs_per_step"] = static_cast<double>(allocs) / static_cast<double>(std::max(1L, steps));
 }
 
-/// Pre-generated noisy samples of the reduced model (inputs cycle through them).
-template <class Model, class Sensors>
-struct Samples {
+/// Pre-generated noisy samples of a synthetic reduced model (MATH.md §4), dynamic sizes: one
+/// instantiation for every (r, m), which keeps the build time of these programs down. Same
+/// recursion and noise as proprio_test::ReducedTruth: Z+ = A1 Z + Af f + Ap p, y = Hx Z + e.
+struct Problem {
   static constexpr int n = 1024;
-  std::vector<proprio::Vec<proprio::measurement_rows_v<Sensors>>> y;
-  std::vector<proprio::Vec<Model::p>> p;
-  Samples() {
-    proprio_test::ReducedTruth<Model, Sensors> truth;
-    truth.sigma = 1e-4;
+  static constexpr int q = 3;
+  proprio::DynamicModel model;
+  proprio::DynamicSensors sensors;
+  std::vector<Eigen::VectorXd> y, p;
+  Problem(int r, int m, int chambers, bool rates, unsigned seed = 1) {
+    model = proprio_test::synthetic_model(r, q, chambers, 1, seed);
+    sensors.HU1 = proprio_test::synthetic_hu1(m, r, 7);
+    sensors.imus = m;
+    sensors.rates = rates;
+    std::mt19937 gen(12345);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double sigma = 1e-4;
+    Eigen::VectorXd Z = Eigen::VectorXd::Zero(2 * r);
+    const Eigen::VectorXd f = Eigen::VectorXd::Constant(q, 0.5);
+    const int nd = 6 * m;
     for (int k = 0; k < n; ++k) {
-      proprio::Vec<Model::p> pk;
-      for (int j = 0; j < Model::p; ++j) pk(j) = std::sin(0.01 * k + j);
-      truth.step(proprio::Vec<Model::q>::Constant(0.5), pk);
-      y.push_back(truth.measure());
+      Eigen::VectorXd pk(chambers);
+      for (int j = 0; j < chambers; ++j) pk(j) = std::sin(0.01 * k + j);
+      Eigen::VectorXd zn = model.A1 * Z + model.Af * f;
+      if (chambers > 0) zn += model.Ap * pk;
+      Z = zn;
+      Eigen::VectorXd yk(rates ? 2 * nd : nd);
+      if (rates) yk << sensors.HU1 * Z.head(r), sensors.HU1 * Z.tail(r);
+      else yk = sensors.HU1 * Z.tail(r);
+      for (Eigen::Index i = 0; i < yk.size(); ++i) yk(i) += sigma * normal(gen);
+      y.push_back(yk);
       p.push_back(pk);
     }
   }
+  int rows() const { return static_cast<int>(y.front().size()); }
+  /// R = (1e-4)^2 I, Q_z = 1e-8 I, C_f = 10 I (the benchmark noise).
+  proprio::DynamicNoise noise() const {
+    const Eigen::Index ny = rows(), z = model.A1.rows(), nq = model.Af.cols();
+    return proprio::DynamicNoise::make(Eigen::MatrixXd::Identity(ny, ny) * 1e-8, Eigen::MatrixXd::Identity(z, z) * 1e-8,
+                                       Eigen::MatrixXd::Identity(nq, nq) * 10.0);
+  }
+  template <int NY>
+  std::vector<proprio::Vec<NY>> fixed_y() const { return std::vector<proprio::Vec<NY>>(y.begin(), y.end()); }
+  template <int P>
+  std::vector<proprio::Vec<P>> fixed_p() const { return std::vector<proprio::Vec<P>>(p.begin(), p.end()); }
 };
-
-template <class Model, class Sensors>
-using BenchNoise = proprio::NoiseFor<Model, Sensors>;
-
-template <class Model, class Sensors>
-BenchNoise<Model, Sensors> bench_noise() {
-  return proprio_test::diagonal_noise<BenchNoise<Model, Sensors>>(1e-4, 1e-8, 10.0);
-}
 
 /// Gyro-rate rows for the filters (3.12); the static estimator of §5 uses displacements only.
 template <class Strategy>
 inline constexpr bool with_rates = !std::is_same_v<Strategy, proprio::strategies::StaticLeastSquares>;
+template <class Strategy>
+inline constexpr int chambers = Strategy::supports_actuation ? 2 : 0;
 
-template <class Strategy, int R, int M>
-void fixed_case(benchmark::State& state) {
-  constexpr int P = Strategy::supports_actuation ? 2 : 0;
-  using Model = proprio_test::Synthetic<R, 3, P>;
-  using S = proprio_test::SyntheticImus<Model, M, with_rates<Strategy>>;
-  using N = BenchNoise<Model, S>;
-  proprio::Estimator<Model, S, N, Strategy> est(bench_noise<Model, S>());
+/// Fixed-size estimator over Synthetic<R, 3, P> (the same numbers as Problem(R, M, P, rates)).
+template <class Strategy, int R, int M, unsigned Seed = 1>
+using FixedEstimator = proprio::Estimator<
+    proprio_test::Synthetic<R, 3, chambers<Strategy>, 1, Seed>,
+    proprio_test::SyntheticImus<proprio_test::Synthetic<R, 3, chambers<Strategy>, 1, Seed>, M, with_rates<Strategy>>,
+    proprio::Noise<(with_rates<Strategy> ? 12 : 6) * M, 2 * R, 3>, Strategy>;
+
+/// Times a fixed-size estimator on the problem's samples.
+template <class E>
+void run_fixed(benchmark::State& state, E& est, const Problem& pb) {
   if (est.status() != proprio::Status::ok) {
     state.SkipWithError(proprio::to_string(est.status()));
     return;
   }
-  const Samples<Model, S> s;
-  timed_loop(state, Samples<Model, S>::n, [&](int i) {
-    if constexpr (P > 0) return est.step(s.y[static_cast<std::size_t>(i)], s.p[static_cast<std::size_t>(i)]);
-    else return est.step(s.y[static_cast<std::size_t>(i)]);
+  const auto y = pb.fixed_y<E::ny>();
+  const auto p = pb.fixed_p<E::p>();
+  timed_loop(state, Problem::n, [&](int i) {
+    if constexpr (E::p > 0) return est.step(y[static_cast<std::size_t>(i)], p[static_cast<std::size_t>(i)]);
+    else return est.step(y[static_cast<std::size_t>(i)]);
   });
 }
 
 template <class Strategy, int R, int M>
-void dynamic_case(benchmark::State& state) {
-  constexpr int P = Strategy::supports_actuation ? 2 : 0;
-  using Model = proprio_test::Synthetic<R, 3, P>;
-  using S = proprio_test::SyntheticImus<Model, M, with_rates<Strategy>>;
-  const auto noise = bench_noise<Model, S>();
-  proprio::DynamicEstimator<Strategy> est(proprio::to_dynamic(proprio::model_data<Model>()),
-                                          proprio::to_dynamic(proprio::sensor_data<S>()),
-                                          proprio::DynamicNoise::make(noise.R(), noise.Qz(), noise.Cf()));
+void fixed_case(benchmark::State& state) {
+  using E = FixedEstimator<Strategy, R, M>;
+  const Problem pb(R, M, chambers<Strategy>, with_rates<Strategy>);
+  const proprio::DynamicNoise n = pb.noise();
+  E est(E::noise_type::make(n.R(), n.Qz(), n.Cf()));
+  run_fixed(state, est, pb);
+}
+
+template <class Strategy>
+void dynamic_case(benchmark::State& state, int r, int m) {
+  const Problem pb(r, m, chambers<Strategy>, with_rates<Strategy>);
+  proprio::DynamicEstimator<Strategy> est(pb.model, pb.sensors, pb.noise());
   if (est.status() != proprio::Status::ok) {
     state.SkipWithError(proprio::to_string(est.status()));
     return;
   }
-  const Samples<Model, S> s;
-  std::vector<Eigen::VectorXd> y(s.y.begin(), s.y.end()), p(s.p.begin(), s.p.end());
-  timed_loop(state, Samples<Model, S>::n, [&](int i) {
-    return est.step(y[static_cast<std::size_t>(i)], p[static_cast<std::size_t>(i)]);
+  timed_loop(state, Problem::n, [&](int i) {
+    return est.step(pb.y[static_cast<std::size_t>(i)], pb.p[static_cast<std::size_t>(i)]);
   });
 }
 
@@ -167,26 +196,16 @@ inline std::string bench_name(const char* strategy, const char* kind, int r, int
   return std::string(strategy) + "/" + kind + "/r:" + std::to_string(r) + "/imus:" + std::to_string(m);
 }
 
-template <class Strategy, int R, int M>
-void register_fixed(const char* name) {
-  benchmark::RegisterBenchmark(bench_name(name, "Fixed", R, M).c_str(), fixed_case<Strategy, R, M>)
-      ->Iterations(200000)->Unit(benchmark::kNanosecond);
-}
-
-/// The dynamic path for every observable (r, m) of the grid (6m >= r).
-template <class Strategy>
-void register_dynamic_grid(const char* name) {
-  auto reg = [&](auto rc, auto mc) {
-    constexpr int R = decltype(rc)::value, M = decltype(mc)::value;
-    if constexpr (6 * M >= R)
-      benchmark::RegisterBenchmark(bench_name(name, "Dynamic", R, M).c_str(), dynamic_case<Strategy, R, M>)
-          ->Iterations(50000)->Unit(benchmark::kNanosecond);
-  };
+/// The grid of the issue: r in {2, 4, 6, 8, 12, 16, 20}, 1 to 4 IMUs, only the observable
+/// combinations (6m >= r, MATH.md §7; the others do not compile, as a generated unobservable
+/// sensor set would not).
+template <class F>
+void for_each_grid_point(F&& f) {
   auto for_m = [&](auto rc) {
-    reg(rc, std::integral_constant<int, 1>{});
-    reg(rc, std::integral_constant<int, 2>{});
-    reg(rc, std::integral_constant<int, 3>{});
-    reg(rc, std::integral_constant<int, 4>{});
+    f(rc, std::integral_constant<int, 1>{});
+    f(rc, std::integral_constant<int, 2>{});
+    f(rc, std::integral_constant<int, 3>{});
+    f(rc, std::integral_constant<int, 4>{});
   };
   for_m(std::integral_constant<int, 2>{});
   for_m(std::integral_constant<int, 4>{});
@@ -195,6 +214,36 @@ void register_dynamic_grid(const char* name) {
   for_m(std::integral_constant<int, 12>{});
   for_m(std::integral_constant<int, 16>{});
   for_m(std::integral_constant<int, 20>{});
+}
+
+constexpr long fixed_iterations = 200000, dynamic_iterations = 50000;
+
+/// Fixed-size grid points built by default. Each fixed-size instantiation of a filter costs about
+/// a minute of compiler time at -O3 (measured), so the whole fixed grid (21 points per strategy)
+/// is built only with -DPROPRIO_BENCH_FULL_GRID=ON; the dynamic grid is always complete (one
+/// instantiation serves every size).
+constexpr bool default_fixed_point(int r, int m) {
+  return (r == 2 && m == 1) || (r == 6 && m == 2) || (r == 12 && m == 2) || (r == 20 && m == 4);
+}
+#ifdef PROPRIO_BENCH_FULL_GRID
+constexpr bool full_fixed_grid = true;
+#else
+constexpr bool full_fixed_grid = false;
+#endif
+
+/// Fixed and dynamic sizes for the observable grid points, side by side.
+template <class Strategy>
+void register_grid(const char* name) {
+  for_each_grid_point([&](auto rc, auto mc) {
+    constexpr int R = decltype(rc)::value, M = decltype(mc)::value;
+    if constexpr (6 * M >= R) {
+      if constexpr (full_fixed_grid || default_fixed_point(R, M))
+        benchmark::RegisterBenchmark(bench_name(name, "Fixed", R, M).c_str(), fixed_case<Strategy, R, M>)
+            ->Iterations(fixed_iterations)->Unit(benchmark::kNanosecond);
+      benchmark::RegisterBenchmark(bench_name(name, "Dynamic", R, M).c_str(), dynamic_case<Strategy>, R, M)
+          ->Iterations(dynamic_iterations)->Unit(benchmark::kNanosecond);
+    }
+  });
 }
 
 }  // namespace proprio_bench

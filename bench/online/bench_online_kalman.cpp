@@ -1,4 +1,7 @@
-// AugmentedKalman step latency (fixed vs dynamic sizes) and Switching vs the direct estimator.
+// AugmentedKalman step latency on the grid r in {2, 4, 6, 8, 12, 16, 20} x 1..4 IMUs (observable
+// points), fixed against dynamic sizes, and Switching/Fixed/r:6/imus:2 (a SwitchingEstimator over
+// two r = 6 cases, scheduled mode, stepping case 1) against Direct/Fixed/r:6/imus:2 (the same
+// case's estimator stepped directly): the switching overhead is the dispatch on the active case.
 #include "bench_common.hpp"
 #include "proprio/switching.hpp"
 
@@ -6,57 +9,46 @@ PROPRIO_BENCH_COUNT_ALLOCATIONS
 
 namespace {
 using proprio::strategies::AugmentedKalman;
-
-// Two r = 6 cases for the switching benchmark (identity transfers: only the dispatch is timed).
-using CaseA = proprio_test::Synthetic<6, 3, 2, 1, 1>;
-using CaseB = proprio_test::Synthetic<6, 3, 2, 1, 2>;
+using EA = proprio_bench::FixedEstimator<AugmentedKalman, 6, 2, 1>;
+using EB = proprio_bench::FixedEstimator<AugmentedKalman, 6, 2, 2>;
 struct BenchCases {
-  using models = std::tuple<CaseA, CaseB>;
+  using models = std::tuple<EA::model, EB::model>;
   template <std::size_t To, std::size_t From>
   static Eigen::Matrix<double, 6, 6> transfer() { return Eigen::Matrix<double, 6, 6>::Identity(); }
 };
 
+EB::noise_type case_noise(const proprio_bench::Problem& pb) {
+  const proprio::DynamicNoise n = pb.noise();
+  return EB::noise_type::make(n.R(), n.Qz(), n.Cf());
+}
+
 void switching_case(benchmark::State& state) {
-  using SA = proprio_test::SyntheticImus<CaseA, 2, true>;
-  using SB = proprio_test::SyntheticImus<CaseB, 2, true>;
-  using N = proprio::NoiseFor<CaseA, SA>;
-  using EA = proprio::Estimator<CaseA, SA, N, AugmentedKalman>;
-  using EB = proprio::Estimator<CaseB, SB, N, AugmentedKalman>;
-  const N noise = proprio_bench::bench_noise<CaseA, SA>();
-  proprio::SwitchingEstimator<BenchCases, EA, EB> sw{EA{noise}, EB{noise}};
-  sw.switch_to(1);
-  const proprio_bench::Samples<CaseB, SB> s;
-  proprio_bench::timed_loop(state, proprio_bench::Samples<CaseB, SB>::n, [&](int i) {
-    return sw.step(s.y[static_cast<std::size_t>(i)], s.p[static_cast<std::size_t>(i)]);
+  const proprio_bench::Problem pb(6, 2, 2, true, 2);  // case B's model and samples
+  proprio::SwitchingEstimator<BenchCases, EA, EB> sw{EA{case_noise(pb)}, EB{case_noise(pb)}};
+  if (sw.status() != proprio::Status::ok || sw.switch_to(1) != proprio::Status::ok) {
+    state.SkipWithError("switching estimator not initialized");
+    return;
+  }
+  const auto y = pb.fixed_y<EB::ny>();
+  const auto p = pb.fixed_p<EB::p>();
+  proprio_bench::timed_loop(state, proprio_bench::Problem::n, [&](int i) {
+    return sw.step(y[static_cast<std::size_t>(i)], p[static_cast<std::size_t>(i)]);
   });
 }
 
 void direct_case(benchmark::State& state) {
-  using SB = proprio_test::SyntheticImus<CaseB, 2, true>;
-  using N = proprio::NoiseFor<CaseB, SB>;
-  proprio::Estimator<CaseB, SB, N, AugmentedKalman> est(proprio_bench::bench_noise<CaseB, SB>());
-  const proprio_bench::Samples<CaseB, SB> s;
-  proprio_bench::timed_loop(state, proprio_bench::Samples<CaseB, SB>::n, [&](int i) {
-    return est.step(s.y[static_cast<std::size_t>(i)], s.p[static_cast<std::size_t>(i)]);
-  });
+  const proprio_bench::Problem pb(6, 2, 2, true, 2);
+  EB est(case_noise(pb));
+  proprio_bench::run_fixed(state, est, pb);
 }
 
 const int registered = [] {
   using namespace proprio_bench;
-  const char* n = "AugmentedKalman";
-  register_fixed<AugmentedKalman, 2, 1>(n);
-  register_fixed<AugmentedKalman, 4, 1>(n);
-  register_fixed<AugmentedKalman, 6, 1>(n);
-  register_fixed<AugmentedKalman, 6, 2>(n);
-  register_fixed<AugmentedKalman, 6, 3>(n);
-  register_fixed<AugmentedKalman, 6, 4>(n);
-  register_fixed<AugmentedKalman, 8, 2>(n);
-  register_fixed<AugmentedKalman, 12, 2>(n);
-  register_fixed<AugmentedKalman, 16, 3>(n);
-  register_fixed<AugmentedKalman, 20, 4>(n);
-  register_dynamic_grid<AugmentedKalman>(n);
-  benchmark::RegisterBenchmark("Switching/Fixed/r:6/imus:2", switching_case)->Iterations(200000)->Unit(benchmark::kNanosecond);
-  benchmark::RegisterBenchmark("Direct/Fixed/r:6/imus:2", direct_case)->Iterations(200000)->Unit(benchmark::kNanosecond);
+  register_grid<AugmentedKalman>("AugmentedKalman");
+  benchmark::RegisterBenchmark("Switching/Fixed/r:6/imus:2", switching_case)
+      ->Iterations(fixed_iterations)->Unit(benchmark::kNanosecond);
+  benchmark::RegisterBenchmark("Direct/Fixed/r:6/imus:2", direct_case)
+      ->Iterations(fixed_iterations)->Unit(benchmark::kNanosecond);
   return 0;
 }();
 }  // namespace

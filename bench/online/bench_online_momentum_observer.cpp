@@ -1,18 +1,12 @@
-// MomentumObserver step latency, fixed vs dynamic sizes.
+// MomentumObserver step latency on the grid r in {2, 4, 6, 8, 12, 16, 20} x 1..4 IMUs (observable points),
+// fixed against dynamic sizes.
 #include "bench_common.hpp"
 
 PROPRIO_BENCH_COUNT_ALLOCATIONS
 
 namespace {
-using proprio::strategies::MomentumObserver;
 const int registered = [] {
-  using namespace proprio_bench;
-  const char* n = "MomentumObserver";
-  register_fixed<MomentumObserver, 2, 1>(n);
-  register_fixed<MomentumObserver, 6, 2>(n);
-  register_fixed<MomentumObserver, 12, 2>(n);
-  register_fixed<MomentumObserver, 20, 4>(n);
-  register_dynamic_grid<MomentumObserver>(n);
+  proprio_bench::register_grid<proprio::strategies::MomentumObserver>("MomentumObserver");
   return 0;
 }();
 }  // namespace

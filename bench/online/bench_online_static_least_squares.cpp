@@ -1,18 +1,12 @@
-// StaticLeastSquares step latency, fixed vs dynamic sizes.
+// StaticLeastSquares step latency on the grid r in {2, 4, 6, 8, 12, 16, 20} x 1..4 IMUs (observable points),
+// fixed against dynamic sizes.
 #include "bench_common.hpp"
 
 PROPRIO_BENCH_COUNT_ALLOCATIONS
 
 namespace {
-using proprio::strategies::StaticLeastSquares;
 const int registered = [] {
-  using namespace proprio_bench;
-  const char* n = "StaticLeastSquares";
-  register_fixed<StaticLeastSquares, 2, 1>(n);
-  register_fixed<StaticLeastSquares, 6, 2>(n);
-  register_fixed<StaticLeastSquares, 12, 2>(n);
-  register_fixed<StaticLeastSquares, 20, 4>(n);
-  register_dynamic_grid<StaticLeastSquares>(n);
+  proprio_bench::register_grid<proprio::strategies::StaticLeastSquares>("StaticLeastSquares");
   return 0;
 }();
 }  // namespace

@@ -1,18 +1,12 @@
-// SteadyStateKalman step latency, fixed vs dynamic sizes.
+// SteadyStateKalman step latency on the grid r in {2, 4, 6, 8, 12, 16, 20} x 1..4 IMUs (observable points),
+// fixed against dynamic sizes.
 #include "bench_common.hpp"
 
 PROPRIO_BENCH_COUNT_ALLOCATIONS
 
 namespace {
-using proprio::strategies::SteadyStateKalman;
 const int registered = [] {
-  using namespace proprio_bench;
-  const char* n = "SteadyStateKalman";
-  register_fixed<SteadyStateKalman, 2, 1>(n);
-  register_fixed<SteadyStateKalman, 6, 2>(n);
-  register_fixed<SteadyStateKalman, 12, 2>(n);
-  register_fixed<SteadyStateKalman, 20, 4>(n);
-  register_dynamic_grid<SteadyStateKalman>(n);
+  proprio_bench::register_grid<proprio::strategies::SteadyStateKalman>("SteadyStateKalman");
   return 0;
 }();
 }  // namespace
