@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 // Bounds for the quick run (2 s bar, 1 s PneuNet records), 2.5-4x the values measured on this
 // machine (docs/demo.md, "What the test checks"): bar shape 0.022, force 0.14; PneuNet shape
-// 0.027, tip force 0.24. A filter without its measurement update leaves the force at zero (error 1).
+// 0.045, tip force 0.30. A filter without its measurement update leaves the force at zero (error 1).
 constexpr double kBarShapeBound = 0.08;
 constexpr double kBarForceBound = 0.35;
 constexpr double kMovingAccuracyBound = 0.8;
