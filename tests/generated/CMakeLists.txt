@@ -61,6 +61,7 @@ foreach(robot bar pneunet)
   add_test(NAME generated.committed_${robot}_is_current
     COMMAND proprio_cli generate ${PROJECT_SOURCE_DIR}/examples/robots/${robot}.yaml
             --out ${PROJECT_SOURCE_DIR}/generated --check ${committed_flags_${robot}})
-  # Regenerating the bar takes ~3.5 min on this loaded 2-core machine: outside the default run.
-  set_tests_properties(generated.committed_${robot}_is_current PROPERTIES LABELS long TIMEOUT 900)
+  # Regenerating in memory takes 3-4 s per robot since the shared-modes Ritz route (2.5 s bar,
+  # 3.8 s PneuNet measured here): part of the default run.
+  set_tests_properties(generated.committed_${robot}_is_current PROPERTIES LABELS generated TIMEOUT 900)
 endforeach()
