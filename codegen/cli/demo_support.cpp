@@ -150,6 +150,8 @@ std::vector<double> component(const std::vector<Eigen::Vector3d>& v, int c, doub
 
 nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const std::vector<Eigen::Vector3d>& est,
                              const Eigen::MatrixXd& observable, double dt, double settle_s) {
+  if (observable.cols() == 0)  // an error of 0 over no direction would read as a perfect estimate
+    throw codegen::Error("no contact-force direction is visible above the IMU noise at this input amplitude: no force error to report");
   const Eigen::Matrix3d P = observable * observable.transpose();  // orthonormal basis: projector
   const std::size_t k0 = static_cast<std::size_t>(std::ceil(settle_s / dt - 1e-9));
   Eigen::Array3d err2 = Eigen::Array3d::Zero(), ref2 = Eigen::Array3d::Zero();
