@@ -70,7 +70,6 @@ struct Trace {
   std::vector<int> case_true, case_est;      ///< contact case index (moving contact)
   std::vector<double> latency_ns;            ///< wall time of each estimator step
   std::vector<int> status;                   ///< proprio::Status of each step (as int)
-  std::string probe_name;
 };
 
 /// Metrics of a trace (definitions: docs/demo.md). `observable` (3 x k) spans the observable

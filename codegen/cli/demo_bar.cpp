@@ -52,13 +52,14 @@ double force_rms_for(const RobotRun& run, const std::vector<int>& cases, double 
   return codegen::auto_force_rms(run.model, cases, fraction * bar::info::length / (hi - lo).norm());
 }
 
-codegen::InputSeries bar_inputs(const RobotRun& run, const Settings& s, std::vector<int> schedule, double duration,
+// `force_rms` from force_rms_for (one factorization of K per call: computed once per study).
+codegen::InputSeries bar_inputs(const Settings& s, std::vector<int> schedule, double force_rms, double duration,
                                 double switch_period, std::uint64_t seed) {
   codegen::RandomInputOptions o;
   o.duration = duration;
   o.dt = bar::info::dt;
   o.seed = seed;
-  o.force_rms = force_rms_for(run, schedule, 0.05);
+  o.force_rms = force_rms;
   // Quasi-static loading (the static estimator's premise, MATH.md §5): the force's band stays a
   // decade below the bar's first natural frequency (1.5 Hz).
   o.force_cutoff_hz = kForceCutoffHz;
@@ -80,8 +81,8 @@ Eigen::Vector3d node_displacement(const codegen::FemModel& model, int node, cons
 
 StudyResult static_study(const RobotRun& run, const Settings& s) {
   const double duration = s.quick ? 2.0 : 8.0;
-  const codegen::InputSeries inputs = bar_inputs(run, s, {StudyCase::contact_case}, duration, 0.0, 11);
   const double force_rms = force_rms_for(run, {StudyCase::contact_case}, 0.05);
+  const codegen::InputSeries inputs = bar_inputs(s, {StudyCase::contact_case}, force_rms, duration, 0.0, 11);
   const auto [visible, snr] = visible_force_directions<StudyCase, StudySensors>(force_rms);
   const codegen::ReducedModel& red = run.reduced.at(StudyCase::name);
   const Eigen::MatrixXd& Phi = run.Phi.at(StudyCase::name);
@@ -95,7 +96,6 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
   const int tip = nearest_node(run.model, Eigen::Vector3d(0, 0, bar::info::length));
   Trace tr;
   tr.dt = inputs.dt;
-  tr.probe_name = "tip node " + std::to_string(tip);
   ShapeSeries vtu(run.model, s.out / "bar", "static_shapes");
   const long vtu_every = std::lround((s.quick ? 0.25 : 0.1) / inputs.dt);
   Eigen::VectorXd xhat(run.model.n()), xproj(run.model.n());
@@ -196,7 +196,8 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
 
 StudyResult moving_contact_study(const RobotRun& run, const Settings& s, const std::vector<int>& schedule, double period) {
   const double duration = period * static_cast<double>(schedule.size());
-  const codegen::InputSeries inputs = bar_inputs(run, s, schedule, duration, period, 12);
+  const double force_rms = force_rms_for(run, schedule, 0.05);
+  const codegen::InputSeries inputs = bar_inputs(s, schedule, force_rms, duration, period, 12);
   ImuFrontEnd<bar::info, StudySensors> imu(run.model, 22);
 
   // 1. The ground truth and the IMU measurements, recorded (shape at the generated output nodes:
@@ -218,7 +219,7 @@ StudyResult moving_contact_study(const RobotRun& run, const Settings& s, const s
   // 2. The switching bank on the record, as the real-time loop would run it, for a few
   //    identification settings; the first is the reported one (chosen on the quick run's record,
   //    docs/demo.md), the others show the sensitivity.
-  const Eigen::MatrixXd visible = visible_force_directions<StudyCase, StudySensors>(force_rms_for(run, schedule, 0.05)).first;
+  const Eigen::MatrixXd visible = visible_force_directions<StudyCase, StudySensors>(force_rms).first;
   auto replay = [&](const SwitchingOptions& so) {
     auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so);
     if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));

@@ -154,12 +154,13 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
     throw codegen::Error("no contact-force direction is visible above the IMU noise at this input amplitude: no force error to report");
   const Eigen::Matrix3d P = observable * observable.transpose();  // orthonormal basis: projector
   const std::size_t k0 = static_cast<std::size_t>(std::ceil(settle_s / dt - 1e-9));
+  std::vector<Eigen::Vector3d> pt(truth.size()), pe(est.size());  // projected once, used by every lag below
+  for (std::size_t k = 0; k < truth.size(); ++k) pt[k] = P * truth[k], pe[k] = P * est[k];
   Eigen::Array3d err2 = Eigen::Array3d::Zero(), ref2 = Eigen::Array3d::Zero();
   std::size_t count = 0;
   for (std::size_t k = k0; k < truth.size(); ++k) {
-    const Eigen::Vector3d f = P * truth[k], e = P * est[k] - f;
-    err2 += e.array().square();
-    ref2 += f.array().square();
+    err2 += (pe[k] - pt[k]).array().square();
+    ref2 += pt[k].array().square();
     ++count;
   }
   // delay: the lag (0..300 ms) that maximises the correlation of the estimate with the truth
@@ -169,7 +170,7 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
   for (long lag = 0; lag <= max_lag; ++lag) {
     double c = 0.0;
     for (std::size_t k = k0; k + static_cast<std::size_t>(lag) < truth.size(); ++k)
-      c += (P * truth[k]).dot(P * est[k + static_cast<std::size_t>(lag)]);
+      c += pt[k].dot(pe[k + static_cast<std::size_t>(lag)]);
     c /= static_cast<double>(std::max<std::size_t>(1, truth.size() - k0 - static_cast<std::size_t>(lag)));
     if (c > best) best = c, best_lag = lag;
   }
