@@ -56,6 +56,44 @@ struct FilterState {
   }
 };
 
+/// One channel through a cascade of sections.
+struct CascadeState {
+  std::vector<FilterState> sections;
+  explicit CascadeState(const ButterworthLowpass& f) : sections(f.sections.size()) {}
+  double apply(const ButterworthLowpass& f, double x) {
+    for (std::size_t i = 0; i < sections.size(); ++i) x = sections[i].apply(f.sections[i], x);
+    return x;
+  }
+};
+
+/// Direct form II state space of one section: s_{k+1} = A s_k + B x_k, y_k = C s_k + D x_k.
+struct SectionStateSpace {
+  Eigen::Matrix2d A;
+  Eigen::Vector2d B;
+  Eigen::RowVector2d C;
+  double D;
+  explicit SectionStateSpace(const Butterworth2& f)
+      : B(1.0, 0.0), C(f.b1 - f.b0 * f.a1, f.b2 - f.b0 * f.a2), D(f.b0) {
+    A << -f.a1, -f.a2, 1.0, 0.0;
+  }
+};
+
+/// Output variance D^2 + C P C^T for unit white input, P = A P A^T + B B^T solved exactly as
+/// (I - A (x) A) vec P = vec(B B^T).
+double stationary_output_variance(const Eigen::MatrixXd& A, const Eigen::VectorXd& B, const Eigen::RowVectorXd& C,
+                                  double D) {
+  const Eigen::Index n = A.rows();
+  Eigen::MatrixXd kron(n * n, n * n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) kron.block(n * i, n * j, n, n) = A(i, j) * A;
+  const Eigen::MatrixXd BB = B * B.transpose();
+  const Eigen::VectorXd vec_p = (Eigen::MatrixXd::Identity(n * n, n * n) - kron)
+                                    .partialPivLu()
+                                    .solve(Eigen::Map<const Eigen::VectorXd>(BB.data(), n * n));
+  const Eigen::Map<const Eigen::MatrixXd> P(vec_p.data(), n, n);
+  return D * D + (C * P * C.transpose())(0, 0);
+}
+
 /// Raised-cosine ramp from 0 (s = 0) to 1 (s >= width); 1 everywhere for width 0.
 double raised_cosine(double s, double width) {
   if (width <= 0.0 || s >= width) return 1.0;
@@ -69,38 +107,62 @@ void require(bool ok, const std::string& what) {
 
 }  // namespace
 
-Butterworth2 Butterworth2::lowpass(double cutoff_hz, double sample_hz) {
+Butterworth2 Butterworth2::lowpass(double cutoff_hz, double sample_hz, double damping) {
   if (!(sample_hz > 0.0) || !(cutoff_hz > 0.0) || !(cutoff_hz < 0.5 * sample_hz))
     throw Error("Butterworth low-pass: the cutoff must lie in (0, " +
                 std::to_string(0.5 * sample_hz) + ") Hz (half the sample rate), got " +
                 std::to_string(cutoff_hz) + " Hz");
-  // Analog prototype 1 / (s^2 + sqrt(2) s + 1) at the pre-warped cutoff, bilinear transform.
+  if (!(damping > 0.0)) throw Error("Butterworth low-pass: the section damping must be positive");
+  // Analog prototype 1 / (s^2 + damping s + 1) at the pre-warped cutoff, bilinear transform.
   const double k = std::tan(std::numbers::pi * cutoff_hz / sample_hz);
-  const double norm = 1.0 / (1.0 + std::numbers::sqrt2 * k + k * k);
+  const double norm = 1.0 / (1.0 + damping * k + k * k);
   Butterworth2 f;
   f.b0 = k * k * norm;
   f.b1 = 2.0 * f.b0;
   f.b2 = f.b0;
   f.a1 = 2.0 * (k * k - 1.0) * norm;
-  f.a2 = (1.0 - std::numbers::sqrt2 * k + k * k) * norm;
+  f.a2 = (1.0 - damping * k + k * k) * norm;
   return f;
 }
 
 double Butterworth2::noise_gain() const {
-  // State space of the recursion (state s_k = [w_{k-1}, w_{k-2}] of direct form II):
-  //   s_{k+1} = A s_k + B x_k,  y_k = Cs s_k + D x_k,
-  // output variance D^2 + Cs P Cs^T with the discrete Lyapunov equation P = A P A^T + B B^T,
-  // solved exactly as (I - A (x) A) vec P = vec(B B^T).
-  Eigen::Matrix2d A;
-  A << -a1, -a2, 1.0, 0.0;
-  const Eigen::RowVector2d Cs(b1 - b0 * a1, b2 - b0 * a2);
-  Eigen::Matrix4d kron;
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j) kron.block<2, 2>(2 * i, 2 * j) = A(i, j) * A;
-  Eigen::Vector4d bb(1.0, 0.0, 0.0, 0.0);
-  const Eigen::Vector4d vec_p = (Eigen::Matrix4d::Identity() - kron).partialPivLu().solve(bb);
-  const Eigen::Matrix2d P = Eigen::Map<const Eigen::Matrix2d>(vec_p.data());
-  return b0 * b0 + (Cs * P * Cs.transpose())(0, 0);
+  // State s_k = [w_{k-1}, w_{k-2}] of direct form II.
+  const SectionStateSpace ss(*this);
+  return stationary_output_variance(ss.A, ss.B, ss.C, ss.D);
+}
+
+ButterworthLowpass ButterworthLowpass::design(int order, double cutoff_hz, double sample_hz) {
+  if (order < 2 || order > 8 || order % 2 != 0)
+    throw Error("Butterworth low-pass: the order must be 2, 4, 6 or 8, got " + std::to_string(order));
+  ButterworthLowpass f;
+  for (int k = 1; k <= order / 2; ++k)
+    f.sections.push_back(Butterworth2::lowpass(
+        cutoff_hz, sample_hz, 2.0 * std::sin((2.0 * k - 1.0) * std::numbers::pi / (2.0 * order))));
+  return f;
+}
+
+double ButterworthLowpass::noise_gain() const {
+  // Cascade state space: section i's input is section i-1's output y_{i-1} = C_{i-1} s_{i-1} +
+  // D_{i-1} u_{i-1}, so A is block lower triangular.
+  const Eigen::Index n = 2 * static_cast<Eigen::Index>(sections.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd B = Eigen::VectorXd::Zero(n);
+  Eigen::RowVectorXd C = Eigen::RowVectorXd::Zero(n);  // output of the cascade so far, on the state
+  double D = 1.0;                                      // and on the input
+  for (std::size_t i = 0; i < sections.size(); ++i) {
+    const SectionStateSpace ss(sections[i]);
+    const Eigen::Index o = 2 * static_cast<Eigen::Index>(i);
+    // s_i' = A_i s_i + B_i (C s + D x)
+    A.block(o, 0, 2, n) += ss.B * C;
+    A.block<2, 2>(o, o) += ss.A;
+    B.segment<2>(o) = ss.B * D;
+    // y_i = C_i s_i + D_i (C s + D x)
+    Eigen::RowVectorXd Cn = ss.D * C;
+    Cn.segment<2>(o) += ss.C;
+    C = Cn;
+    D *= ss.D;
+  }
+  return stationary_output_variance(A, B, C, D);
 }
 
 RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(options)) {
@@ -124,7 +186,8 @@ RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(opti
   for (int c : o.contact_schedule)
     require(c >= -1, "contact schedule entry " + std::to_string(c) + " (cases are >= 0, -1 = none)");
   // Validates both cutoffs against the sample rate now, not at generate().
-  (void)Butterworth2::lowpass(o.force_cutoff_hz, 1.0 / o.dt);
+  (void)ButterworthLowpass::design(o.force_filter_order, o.force_cutoff_hz, 1.0 / o.dt);
+  require(o.force_mean.allFinite(), "force mean must be finite");
   (void)Butterworth2::lowpass(o.pressure_cutoff_hz, 1.0 / o.dt);
 }
 
@@ -134,7 +197,7 @@ InputSeries RandomInputs::generate(int chamber_count) const {
   const long steps = std::max(1L, std::lround(o.duration / o.dt));
   const Eigen::Index samples = steps + 1;
   const double fs = 1.0 / o.dt;
-  const Butterworth2 force_filter = Butterworth2::lowpass(o.force_cutoff_hz, fs);
+  const ButterworthLowpass force_filter = ButterworthLowpass::design(o.force_filter_order, o.force_cutoff_hz, fs);
   const Butterworth2 pressure_filter = Butterworth2::lowpass(o.pressure_cutoff_hz, fs);
   const double force_scale = o.force_rms / std::sqrt(force_filter.noise_gain());
   const double pressure_scale = 1.0 / std::sqrt(pressure_filter.noise_gain());
@@ -148,7 +211,8 @@ InputSeries RandomInputs::generate(int chamber_count) const {
   s.pressure.resize(chamber_count, samples);
   s.contact.resize(static_cast<std::size_t>(samples));
   NormalStream normal(o.seed);
-  std::vector<FilterState> force_state(3), pressure_state(static_cast<std::size_t>(chamber_count));
+  std::vector<CascadeState> force_state(3, CascadeState(force_filter));
+  std::vector<FilterState> pressure_state(static_cast<std::size_t>(chamber_count));
 
   for (Eigen::Index k = 0; k < samples; ++k) {
     const double t = static_cast<double>(k) * o.dt;
@@ -167,8 +231,8 @@ InputSeries RandomInputs::generate(int chamber_count) const {
     }
     s.contact[static_cast<std::size_t>(k)] = schedule[dwell];
     for (int c = 0; c < 3; ++c) {
-      double f = force_envelope * force_scale *
-                 force_state[static_cast<std::size_t>(c)].apply(force_filter, normal.next());
+      double f = force_envelope * (o.force_mean(c) + force_scale * force_state[static_cast<std::size_t>(c)].apply(
+                                                                     force_filter, normal.next()));
       if (o.force_peak > 0.0) f = std::clamp(f, -o.force_peak, o.force_peak);
       s.force(c, k) = f;
     }

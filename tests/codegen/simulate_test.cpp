@@ -273,6 +273,73 @@ TEST(Butterworth, UnitDcGainHalfPowerAtCutoffAndExactNoiseGain) {
   EXPECT_THROW(pc::Butterworth2::lowpass(0.0, fs), pc::Error);
 }
 
+TEST(Butterworth, HigherOrderCascadeHasButterworthMagnitudeAndExactNoiseGain) {
+  const double fs = 1000.0, fc = 2.0;
+  for (int order : {2, 4, 8}) {
+    const pc::ButterworthLowpass f = pc::ButterworthLowpass::design(order, fc, fs);
+    ASSERT_EQ(f.order(), order);
+    auto power = [&](double hz) {
+      const std::complex<double> z = std::polar(1.0, -2.0 * M_PI * hz / fs);
+      std::complex<double> h = 1.0;
+      for (const auto& s : f.sections) h *= (s.b0 + s.b1 * z + s.b2 * z * z) / (1.0 + s.a1 * z + s.a2 * z * z);
+      return std::norm(h);
+    };
+    EXPECT_NEAR(power(0.0), 1.0, 1e-10) << order;  // b0 ~ 4e-5 at fc / fs = 0.002: rounding
+    EXPECT_NEAR(power(fc), 0.5, 1e-9) << order;
+    // 1 / (1 + (f / fc)^(2n)) of the analog prototype (the pre-warping moves it little at 10 fc).
+    const double expected = 1.0 / (1.0 + std::pow(10.0, 2.0 * order));
+    EXPECT_NEAR(std::log10(power(10.0 * fc)), std::log10(expected), 0.05) << order;
+    // Noise gain against the brute-force sum of the squared impulse response of the cascade.
+    std::vector<double> state(4 * f.sections.size(), 0.0);
+    double sum = 0.0;
+    for (int k = 0; k < 400000; ++k) {
+      double x = k == 0 ? 1.0 : 0.0;
+      for (std::size_t i = 0; i < f.sections.size(); ++i) {
+        const auto& c = f.sections[i];
+        double* st = &state[4 * i];  // x1 x2 y1 y2
+        const double y = c.b0 * x + c.b1 * st[0] + c.b2 * st[1] - c.a1 * st[2] - c.a2 * st[3];
+        st[1] = st[0], st[0] = x, st[3] = st[2], st[2] = y;
+        x = y;
+      }
+      sum += x * x;
+    }
+    EXPECT_NEAR(f.noise_gain(), sum, 1e-9 * sum) << order;
+  }
+  EXPECT_NEAR(pc::ButterworthLowpass::design(2, fc, fs).noise_gain(), pc::Butterworth2::lowpass(fc, fs).noise_gain(), 1e-15);
+  for (int bad : {0, 1, 3, 10}) EXPECT_THROW(pc::ButterworthLowpass::design(bad, fc, fs), pc::Error) << bad;
+}
+
+TEST(RandomInputs, ForceMeanAndFilterOrderAreApplied) {
+  pc::RandomInputOptions o;
+  o.duration = 40.0;
+  o.force_rms = 0.1;
+  o.force_cutoff_hz = 0.5;
+  o.force_mean = Eigen::Vector3d(0.3, -0.2, 0.0);
+  o.seed = 3;
+  const pc::InputSeries two = pc::RandomInputs(o).generate(0);
+  const Eigen::Vector3d mean = two.force.rowwise().mean();
+  EXPECT_TRUE(mean.isApprox(o.force_mean, 0.2)) << mean.transpose();  // random part: ~0.03 N of mean error
+  o.force_filter_order = 8;
+  const pc::InputSeries eight = pc::RandomInputs(o).generate(0);
+  // Same RMS of the random part, less power far above the cutoff: compare the second differences
+  // (a high-pass that weights 10 x cutoff by 10^4 over the pass band).
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::VectorXd a = two.force.row(c).transpose(), b = eight.force.row(c).transpose();
+    const Eigen::Index n = a.size();
+    const double rough2 = (a.segment(2, n - 2) - 2.0 * a.segment(1, n - 2) + a.head(n - 2)).norm();
+    const double rough8 = (b.segment(2, n - 2) - 2.0 * b.segment(1, n - 2) + b.head(n - 2)).norm();
+    EXPECT_LT(rough8, 0.5 * rough2) << c;
+    const double rms2 = std::sqrt((a.array() - a.mean()).square().mean()), rms8 = std::sqrt((b.array() - b.mean()).square().mean());
+    EXPECT_NEAR(rms8, o.force_rms, 0.35 * o.force_rms) << c;  // 40 s at 0.5 Hz: ~40 independent values
+    EXPECT_NEAR(rms2, o.force_rms, 0.35 * o.force_rms) << c;
+  }
+  o.force_filter_order = 3;
+  EXPECT_THROW(pc::RandomInputs{o}, pc::Error);
+  o.force_filter_order = 2;
+  o.force_mean(1) = std::nan("");
+  EXPECT_THROW(pc::RandomInputs{o}, pc::Error);
+}
+
 TEST(RandomInputs, ReproducibleForASeedDifferentForAnother) {
   pc::RandomInputOptions o;
   o.duration = 2.0;

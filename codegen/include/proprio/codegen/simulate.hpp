@@ -80,10 +80,24 @@ class PmiSimulator {
 /// pre-warping): y_k = b0 x_k + b1 x_{k-1} + b2 x_{k-2} - a1 y_{k-1} - a2 y_{k-2}.
 struct Butterworth2 {
   double b0 = 0, b1 = 0, b2 = 0, a1 = 0, a2 = 0;
-  /// Throws Error unless 0 < cutoff_hz < sample_hz / 2.
-  static Butterworth2 lowpass(double cutoff_hz, double sample_hz);
+  /// Throws Error unless 0 < cutoff_hz < sample_hz / 2. `damping` is the analog section's
+  /// 1 / (s^2 + damping s + 1) coefficient (sqrt 2: the 2nd-order Butterworth itself).
+  static Butterworth2 lowpass(double cutoff_hz, double sample_hz, double damping = 1.4142135623730951);
   /// Stationary output variance for unit-variance white input: sum of the squared impulse
   /// response (closed form of the 2nd-order recursion).
+  double noise_gain() const;
+};
+
+/// Digital Butterworth low-pass of even order n as n/2 cascaded Butterworth2 sections (analog
+/// section k = 1..n/2 has damping 2 sin((2k - 1) pi / (2n))), each with unit DC gain; the
+/// magnitude falls by 20 n dB per decade above the cutoff.
+struct ButterworthLowpass {
+  std::vector<Butterworth2> sections;
+  /// Throws Error unless order is even and in [2, 8] and 0 < cutoff_hz < sample_hz / 2.
+  static ButterworthLowpass design(int order, double cutoff_hz, double sample_hz);
+  int order() const { return 2 * static_cast<int>(sections.size()); }
+  /// Stationary output variance of the cascade for unit-variance white input (discrete Lyapunov
+  /// equation of the cascade's state space, solved exactly).
   double noise_gain() const;
 };
 
@@ -93,10 +107,12 @@ struct Butterworth2 {
 ///     u1 = 1 - w_a in (0, 1], u2 = w_b, z = sqrt(-2 ln u1) (cos 2 pi u2, then sin 2 pi u2).
 ///     Sample k (k = 0..N, N = round(duration / dt)) takes its channels in this order:
 ///     fx, fy, fz, then one per chamber (3 + p normals per sample).
-///  2. Each channel is filtered by Butterworth2::lowpass(cutoff, 1/dt) starting from rest, and
-///     divided by sqrt(noise_gain()) so its stationary standard deviation is 1: y_c,k.
-///  3. Force component c: f_c,k = w_k * force_rms * y_c,k, clipped to [-force_peak, force_peak]
-///     when force_peak > 0. Pressure of chamber c: p_c,k = w_k * clamp(pressure_max (1/2 +
+///  2. Each channel is filtered by a Butterworth low-pass starting from rest (forces:
+///     ButterworthLowpass::design(force_filter_order, force_cutoff_hz, 1/dt); pressures:
+///     Butterworth2::lowpass(pressure_cutoff_hz, 1/dt)), and divided by sqrt(noise_gain()) so
+///     its stationary standard deviation is 1: y_c,k.
+///  3. Force component c: f_c,k = w_k * (force_mean_c + force_rms * y_c,k), clipped to
+///     [-force_peak, force_peak] when force_peak > 0. Pressure of chamber c: p_c,k = w_k * clamp(pressure_max (1/2 +
 ///     y_c,k / 6), 0, pressure_max): mean half the range, +-3 standard deviations span it.
 ///  4. The envelope w_k in [0, 1] is a raised-cosine fade-in over `ramp` s from t = 0 (the robot
 ///     starts at rest, with no step in the inputs). With a moving contact it also fades the
@@ -111,6 +127,10 @@ struct RandomInputOptions {
                                     ///< 0 = no force; simulate_to_directory: automatic)
   double force_peak = 0.0;          ///< N; > 0 clips each component to [-peak, peak]
   double force_cutoff_hz = 5.0;     ///< Butterworth cutoff of the forces, in (0, 1/(2 dt))
+  int force_filter_order = 2;       ///< even, 2..8: 20 n dB/decade above the cutoff. A static
+                                    ///< estimator wants no force power near the first mode.
+  Eigen::Vector3d force_mean = Eigen::Vector3d::Zero();  ///< N, added to the random part (a
+                                    ///< contact that presses rather than pushes and pulls)
   double pressure_max = 20e3;       ///< Pa: pressures lie in [0, pressure_max] (>= 0)
   double pressure_cutoff_hz = 2.0;  ///< Butterworth cutoff of the pressures, in (0, 1/(2 dt))
   double ramp = 0.2;                ///< s, fade-in of all inputs (>= 0)
