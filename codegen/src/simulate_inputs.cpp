@@ -179,6 +179,7 @@ RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(opti
   require(o.pressure_max >= 0.0 && std::isfinite(o.pressure_max),
           "maximum pressure must be >= 0, got " + std::to_string(o.pressure_max) + " Pa");
   require(o.ramp >= 0.0, "ramp must be >= 0, got " + std::to_string(o.ramp) + " s");
+  require(o.warmup >= 0.0 && o.warmup / o.dt <= 1e8, "warm-up must lie in [0, 10^8 dt], got " + std::to_string(o.warmup) + " s");
   require(o.switch_period >= 0.0,
           "switch period must be >= 0, got " + std::to_string(o.switch_period) + " s");
   require(o.switch_taper >= 0.0 && (o.switch_period == 0.0 || 2.0 * o.switch_taper <= o.switch_period),
@@ -214,6 +215,10 @@ InputSeries RandomInputs::generate(int chamber_count) const {
   std::vector<CascadeState> force_state(3, CascadeState(force_filter));
   std::vector<FilterState> pressure_state(static_cast<std::size_t>(chamber_count));
 
+  for (long k = std::lround(o.warmup / o.dt); k > 0; --k) {  // warm-up: outputs dropped
+    for (auto& f : force_state) f.apply(force_filter, normal.next());
+    for (auto& f : pressure_state) f.apply(pressure_filter, normal.next());
+  }
   for (Eigen::Index k = 0; k < samples; ++k) {
     const double t = static_cast<double>(k) * o.dt;
     const double fade_in = raised_cosine(t, o.ramp);

@@ -1,5 +1,6 @@
 // Running a scenario on the full-order PMI scheme and writing the ground truth of `proprio
 // simulate` (file formats: docs/simulate-output.md).
+#include <Eigen/CholmodSupport>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -71,20 +72,38 @@ nlohmann::json options_json(const RandomInputOptions& o, const SimulationRecord&
   nlohmann::json schedule = nlohmann::json::array();
   for (int c : o.contact_schedule) schedule.push_back(contact_label(r, c));
   return {{"algorithm",
-           "white Gaussian noise (Box-Muller on std::mt19937_64(seed)) through a 2nd-order "
-           "Butterworth low-pass, see docs/simulate-output.md"},
+           "white Gaussian noise (Box-Muller on std::mt19937_64(seed)) through Butterworth "
+           "low-pass filters, see docs/simulate-output.md"},
           {"seed", o.seed},
           {"duration_s", o.duration},
           {"dt_s", o.dt},
           {"force_rms_N", o.force_rms},
           {"force_peak_N", o.force_peak},
           {"force_cutoff_hz", o.force_cutoff_hz},
+          {"force_filter_order", o.force_filter_order},
+          {"force_mean_N", {o.force_mean.x(), o.force_mean.y(), o.force_mean.z()}},
+          {"warmup_s", o.warmup},
           {"pressure_max_Pa", o.pressure_max},
           {"pressure_cutoff_hz", o.pressure_cutoff_hz},
           {"ramp_s", o.ramp},
           {"contact_schedule", schedule},
           {"switch_period_s", o.switch_period},
           {"switch_taper_s", o.switch_taper}};
+}
+
+// x = K^-1 (A_e f_0 + B_p p_0) for the first sample's contact case, force and pressures.
+Eigen::VectorXd static_equilibrium(const FemModel& model, const InputSeries& inputs) {
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(model.n());
+  const int c = inputs.contact.front();
+  if (c >= 0) u += model.contacts[static_cast<std::size_t>(c)].A_e * inputs.force.col(0);
+  if (model.p() > 0) u += model.B_p * inputs.pressure.col(0);
+  if (u.squaredNorm() == 0.0) return u;
+  Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> K;
+  K.compute(model.K);
+  if (K.info() != Eigen::Success) throw Error("simulate: K is not positive definite (is the model clamped?): no static equilibrium");
+  Eigen::VectorXd x = K.solve(u);
+  if (K.info() != Eigen::Success || !x.allFinite()) throw Error("simulate: the static equilibrium solve failed");
+  return x;
 }
 
 }  // namespace
@@ -131,6 +150,7 @@ SimulationRecord simulate(const FemModel& model, const InputSeries& inputs,
   r.energy.resize(N + 1);
 
   PmiSimulator sim(model, inputs.contact.front(), inputs.dt);
+  if (options.start_at_static_equilibrium) sim.set_state(static_equilibrium(model, inputs), Eigen::VectorXd::Zero(model.n()));
   r.setup_time_s = seconds_since(setup_start);
 
   const auto run_start = Clock::now();

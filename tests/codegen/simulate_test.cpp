@@ -309,6 +309,22 @@ TEST(Butterworth, HigherOrderCascadeHasButterworthMagnitudeAndExactNoiseGain) {
   for (int bad : {0, 1, 3, 10}) EXPECT_THROW(pc::ButterworthLowpass::design(bad, fc, fs), pc::Error) << bad;
 }
 
+TEST(RandomInputs, SteepFilterAtALowCutoffKeepsTheRequestedRms) {
+  // A steep filter at the demo bar's cutoff: 0.15 Hz at 1 kHz, 8th order (poles within 1e-3 of 1).
+  pc::RandomInputOptions o;
+  o.duration = 400.0;
+  o.force_rms = 1.0;
+  o.force_cutoff_hz = 0.15;
+  o.force_filter_order = 8;
+  o.ramp = 0.0;
+  o.seed = 4;
+  const pc::InputSeries s = pc::RandomInputs(o).generate(0);
+  for (int c = 0; c < 3; ++c) {
+    const double rms = std::sqrt(s.force.row(c).squaredNorm() / static_cast<double>(s.force.cols()));
+    EXPECT_NEAR(rms, 1.0, 0.35) << c;  // 400 s at 0.15 Hz: ~60 independent values
+  }
+}
+
 TEST(RandomInputs, ForceMeanAndFilterOrderAreApplied) {
   pc::RandomInputOptions o;
   o.duration = 40.0;
@@ -519,6 +535,56 @@ TEST(Scenario, RecordsProbesEnergySnapshotsAndCallsObserver) {
   bad.contact[10] = 2;  // the model has cases 0 and 1
   EXPECT_THROW(pc::simulate(model, bad, probes), pc::ModelError);
   EXPECT_THROW(pc::simulate(model, inputs, {{"outside", Eigen::Vector3d(5, 5, 5)}}), pc::ModelError);
+}
+
+TEST(RandomInputs, WarmupStartsTheSeriesInsideTheStationaryProcess) {
+  pc::RandomInputOptions o;
+  o.ramp = 0.0;
+  o.force_rms = 0.3;
+  o.force_filter_order = 4;
+  o.seed = 8;
+  o.duration = 2.0;
+  const pc::InputSeries whole = pc::RandomInputs(o).generate(2);
+  o.duration = 1.0;
+  o.warmup = 1.0;
+  const pc::InputSeries tail = pc::RandomInputs(o).generate(2);
+  // The warm-up consumes the stream exactly as the first second of the longer run does.
+  EXPECT_EQ((tail.force - whole.force.rightCols(tail.force.cols())).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((tail.pressure - whole.pressure.rightCols(tail.pressure.cols())).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(tail.force.col(0).norm(), 0.0);  // not from rest
+  o.warmup = -1.0;
+  EXPECT_THROW(pc::RandomInputs{o}, pc::Error);
+}
+
+TEST(Scenario, StartsAtTheStaticEquilibriumOfTheFirstInputs) {
+  const pc::FemModel model = pc::test::spring_model(pc::test::cube_mesh(true), 100.0, 0.01, 0.0, 0.0);  // undamped
+  pc::RandomInputOptions o;
+  o.duration = 0.2;
+  o.ramp = 0.0;
+  o.force_mean = Eigen::Vector3d(0.2, -0.1, 0.3);  // constant force: force_rms = 0
+  o.pressure_max = 0.0;                             // and no pressure
+  const pc::InputSeries inputs = pc::RandomInputs(o).generate(model.p());
+  auto run = [&](bool equilibrium) {
+    pc::ScenarioOptions so;
+    so.start_at_static_equilibrium = equilibrium;
+    double vmax = 0.0;
+    Eigen::VectorXd x0;
+    so.observer = [&](long k, const pc::PmiSimulator& sim) {
+      if (k == 0) x0 = sim.x();
+      vmax = std::max(vmax, sim.v().norm());
+    };
+    (void)pc::simulate(model, inputs, {}, so);
+    return std::make_pair(x0, vmax);
+  };
+  const auto [x_eq, v_eq] = run(true);
+  const auto [x_rest, v_rest] = run(false);
+  EXPECT_EQ(x_rest.norm(), 0.0);
+  // K x_0 = A_e f_0 (+ B_p p_0): the run stays there, while the one from rest oscillates.
+  const Eigen::VectorXd load = model.contacts[0].A_e * inputs.force.col(0) + model.B_p * inputs.pressure.col(0);
+  EXPECT_LT((model.K * x_eq - load).norm(), 1e-10 * load.norm());
+  EXPECT_GT(v_rest, 0.0);
+  EXPECT_LT(v_eq, 1e-9 * v_rest) << v_rest;
+  EXPECT_GT(v_rest, 0.01);  // m/s: 0.37 N on 100 N/m springs from rest
 }
 
 TEST(Scenario, WritesTimeseriesSnapshotsAndMetadata) {

@@ -110,7 +110,8 @@ struct ButterworthLowpass {
 ///  2. Each channel is filtered by a Butterworth low-pass starting from rest (forces:
 ///     ButterworthLowpass::design(force_filter_order, force_cutoff_hz, 1/dt); pressures:
 ///     Butterworth2::lowpass(pressure_cutoff_hz, 1/dt)), and divided by sqrt(noise_gain()) so
-///     its stationary standard deviation is 1: y_c,k.
+///     its stationary standard deviation is 1: y_c,k. With warmup > 0 the filters first take
+///     round(warmup / dt) samples' normals (same channel order) whose outputs are dropped.
 ///  3. Force component c: f_c,k = w_k * (force_mean_c + force_rms * y_c,k), clipped to
 ///     [-force_peak, force_peak] when force_peak > 0. Pressure of chamber c: p_c,k = w_k * clamp(pressure_max (1/2 +
 ///     y_c,k / 6), 0, pressure_max): mean half the range, +-3 standard deviations span it.
@@ -134,6 +135,8 @@ struct RandomInputOptions {
   double pressure_max = 20e3;       ///< Pa: pressures lie in [0, pressure_max] (>= 0)
   double pressure_cutoff_hz = 2.0;  ///< Butterworth cutoff of the pressures, in (0, 1/(2 dt))
   double ramp = 0.2;                ///< s, fade-in of all inputs (>= 0)
+  double warmup = 0.0;              ///< s (>= 0): the filters first run this long with the
+                                    ///< outputs dropped, so sample 0 is already stationary
   std::vector<int> contact_schedule;  ///< contact cases visited in turn (-1 = none)
   double switch_period = 0.0;       ///< s; > 0 moves the contact to the next case every period
   double switch_taper = 0.02;       ///< s, force fade around a switch (<= switch_period / 2)
@@ -180,6 +183,9 @@ struct Probe {
 };
 
 struct ScenarioOptions {
+  /// Start at the static equilibrium of the first sample's inputs, x_0 = K^-1 (A_e f_0 + B_p p_0),
+  /// v_0 = 0 (a quasi-static scenario that has been running), instead of at rest.
+  bool start_at_static_equilibrium = false;
   /// Record the full displacement field every `snapshot_every` steps (and at the last step);
   /// 0 = no snapshots.
   long snapshot_every = 0;
