@@ -110,6 +110,17 @@ class ImuPlateTracker {
     return status_ = Status::ok;
   }
 
+  /// A robot that starts deformed: measurements stay relative to `rest_orientation` (from the
+  /// calibration at rest), while the attitude filter starts at `current_orientation` (e.g.
+  /// ImuAttitudeFilter::init_from_accel of the first sample) instead of converging to it at
+  /// tilt_gain from the rest orientation.
+  Status init(const ImuPlate& plate, const Eigen::Quaterniond& rest_orientation,
+              const Eigen::Quaterniond& current_orientation, const ImuFilterOptions& o = ImuFilterOptions{}) noexcept {
+    if (Status st = init(plate, rest_orientation, o); st != Status::ok) return st;
+    if (Status st = filter_.init(current_orientation, o); st != Status::ok) return status_ = st;
+    return status_;
+  }
+
   Status update(const RawImuSample& s, double dt, ImuMeasurement& out) noexcept {
     if (status_ != Status::ok) return Status::not_initialized;
     const Status st = filter_.update(s, dt);

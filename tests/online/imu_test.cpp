@@ -103,3 +103,25 @@ TEST(Imu, RelativeDisplacementAndRateOfThePlate) {
   EXPECT_EQ(y.segment<6>(12), both[0].displacement);
   EXPECT_EQ(y.segment<6>(0), both[0].velocity);
 }
+
+TEST(Imu, TrackerStartingDeformedMeasuresFromRestAtOnce) {
+  const ImuPlate plate{Eigen::Vector3d(0.01, 0, 0), Eigen::Vector3d(0, 0.01, 0)};
+  const Eigen::Quaterniond rest = Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond bent(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()));  // tilt: visible to the accelerometer
+  const RawImuSample s = sample(bent, Eigen::Vector3d::Zero());
+  ImuAttitudeFilter first;
+  ASSERT_EQ(first.init_from_accel(s.accel), Status::ok);
+  ImuPlateTracker from_rest, deformed;
+  ASSERT_EQ(from_rest.init(plate, rest), Status::ok);
+  ASSERT_EQ(deformed.init(plate, rest, first.orientation()), Status::ok);
+  ImuMeasurement a, b;
+  ASSERT_EQ(from_rest.update(s, 1e-3, a), Status::ok);
+  ASSERT_EQ(deformed.update(s, 1e-3, b), Status::ok);
+  const Eigen::Matrix3d dR = bent.toRotationMatrix();
+  Eigen::Matrix<double, 6, 1> truth;
+  truth << dR * plate.p_ij - plate.p_ij, dR * plate.p_jk - plate.p_jk;
+  EXPECT_LT((b.displacement - truth).norm(), 1e-9 * truth.norm());  // relative to rest, at once
+  EXPECT_GT((a.displacement - truth).norm(), 0.9 * truth.norm());    // still near rest: converging at tilt_gain
+  ImuPlateTracker bad;
+  EXPECT_EQ(bad.init(plate, rest, Eigen::Quaterniond(0, 0, 0, 0)), Status::invalid_argument);
+}

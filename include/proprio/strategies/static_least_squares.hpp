@@ -9,13 +9,18 @@
 // cov(f^) = G_f cov(xi^) G_f^T.
 // Masked IMUs: the gain is recomputed for the remaining rows in the step (fixed-size r x r
 // Cholesky, no allocation), so a dropout costs a few hundred flops more, not a wrong answer.
-// Case identification (switching bank): the score is the projection residual
-// |y_d - H U_1 Kr^-1 Brf f^|^2_{R^-1}: how far the measurement is from the quasi-static
-// response of this case's disturbance space (the reduced Phi = U_1 Kr^-1 U_1^T A_e).
+// Case identification (switching bank): the score is the generalized likelihood ratio of the
+// quasi-static hypothesis "y_d = Psi f + e", Psi = H U_1 Kr^-1 Brf the case's static response at
+// the sensors (the reduced Phi = U_1 Kr^-1 U_1^T A_e):
+//   -1/2 min_f |y_d - Psi f|^2_{R^-1} = -1/2 |(I - W W^+) L^-1 y_d|^2,  W = L^-1 Psi, L L^T = R_d,
+// the R^-1-orthogonal residual of y_d off the case's disturbance space (one constant matrix;
+// W^+ by complete orthogonal decomposition, so a force direction the sensors barely see does not
+// blow it up). Every case leaves nd - rank(Psi) residual dimensions, so the scores compare.
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/QR>
 
 #include <cstdint>
 
@@ -66,15 +71,16 @@ class StaticLeastSquaresCore {
       Gv_.setZero(r_, nd_);
     }
     cov_f_ = Gf_ * cov_xi_ * Gf_.transpose();
-    // projection residual operator and whitening (identification only)
+    // whitened residual operator of the quasi-static hypothesis (identification only)
     const Eigen::MatrixXd Krd = m.Kr, Rdd = Rd_;
     Eigen::LLT<Eigen::MatrixXd> kllt(Krd);
     if (kllt.info() != Eigen::Success) return status_ = Status::numerical_failure;
-    const Eigen::MatrixXd quasi_static = Eigen::MatrixXd(HU1_) * kllt.solve(Eigen::MatrixXd(m.Brf));
-    Pres_ = Eigen::MatrixXd::Identity(nd_, nd_) - quasi_static * Eigen::MatrixXd(Gf_) * Eigen::MatrixXd(Gs_);
+    const Eigen::MatrixXd psi = Eigen::MatrixXd(HU1_) * kllt.solve(Eigen::MatrixXd(m.Brf));
     Eigen::LLT<Eigen::MatrixXd> rl(Rdd);
-    const Eigen::MatrixXd L = rl.matrixL();
-    Linv_ = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nd_, nd_));
+    const Eigen::MatrixXd Linv = Eigen::MatrixXd(rl.matrixL()).triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nd_, nd_));
+    const Eigen::MatrixXd W = Linv * psi;
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(W);
+    Pres_ = Linv - W * cod.solve(Linv);
     xi_.setZero(r_); xid_.setZero(r_); f_.setZero(q_); res_.setZero(nd_); yd_.setZero(nd_);
     W_.resize(nd_, nd_); if constexpr (ND == Eigen::Dynamic) wllt_ = Eigen::LLT<Mat<ND, ND>>(nd_); HtW_.resize(r_, nd_); A_.resize(r_, r_); if constexpr (R == Eigen::Dynamic) llt_ = Eigen::LLT<Mat<R, R>>(r_);
     rhs_.resize(r_); out_.resize(U1_out_.rows());
@@ -158,8 +164,7 @@ class StaticLeastSquaresCore {
   template <class DY>
   void score(const Eigen::MatrixBase<DY>& yd) noexcept {
     res_.noalias() = Pres_ * yd;
-    yd_.noalias() = Linv_ * res_;
-    loglik_ = -0.5 * yd_.squaredNorm();
+    loglik_ = -0.5 * res_.squaredNorm();
   }
 
   /// Weighted LS on the unmasked rows: R's masked block replaced by the identity and then
@@ -201,7 +206,7 @@ class StaticLeastSquaresCore {
   Mat<Q, R> Gf_;
   Mat<times(3, NO), R> U1_out_;
   Mat<times(3, NO), Q> Phi_out_;
-  Mat<ND, ND> Rd_, Rv_, Pres_, Linv_;
+  Mat<ND, ND> Rd_, Rv_, Pres_;
   Mat<R, ND> Gs_, Gv_;
   Mat<R, R> cov_xi_;
   Mat<Q, Q> cov_f_;
