@@ -53,6 +53,8 @@ void check_generated_is_current(const RobotRun& run, const std::string& generate
 
 /// Index of the free dof of node `node`'s component `c`, or -1 if clamped.
 int free_dof(const codegen::FemModel& model, int node, int c);
+/// The displacement (x, y, z) of mesh node `node` in the free-dof vector x (zero when clamped).
+Eigen::Vector3d node_displacement(const codegen::FemModel& model, int node, const Eigen::VectorXd& x);
 /// The node nearest `point` (rest positions).
 int nearest_node(const codegen::FemModel& model, const Eigen::Vector3d& point);
 
@@ -121,11 +123,13 @@ std::vector<codegen::ImuPlate> plates_from_nodes(const codegen::FemModel& model,
                                                  const std::vector<std::array<int, 3>>& nodes,
                                                  const std::vector<std::string>& names);
 
-/// Run the full-order PMI ground truth of `inputs` from rest; `observer(k, x, v, a)` is called at
-/// every sample with the acceleration a_k = (v_k - v_{k-1}) / T (backward difference, a_0 = 0).
+/// Run the full-order PMI ground truth of `inputs` from rest (or from the static equilibrium of
+/// the first inputs: a quasi-static scenario already under way); `observer(k, x, v, a)` is called
+/// at every sample with the acceleration a_k = (v_k - v_{k-1}) / T (backward difference, a_0 = 0).
 void run_ground_truth(const codegen::FemModel& model, const codegen::InputSeries& inputs,
                       const std::function<void(long, const Eigen::VectorXd&, const Eigen::VectorXd&,
-                                               const Eigen::VectorXd&)>& observer);
+                                               const Eigen::VectorXd&)>& observer,
+                      bool from_static_equilibrium = false);
 
 /// One study's result: its summary.json entry, the figures and a report.md section.
 struct StudyResult {

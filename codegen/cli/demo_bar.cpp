@@ -1,11 +1,10 @@
 // `proprio demo`, bar studies (thesis §4.1): the static estimator of MATH.md §5 on one contact
-// segment, then the contact moving between segments, identified by the switching estimator.
+// segment (demo_bar_moving.cpp: the contact moving between segments).
 // The estimators are the committed generated types proprio::robots::bar::seg<k>.
 #include <iostream>
 
 #include "cli.hpp"
-#include "demo_estimation.hpp"
-#include "proprio/robots/bar/bar.hpp"
+#include "demo_bar.hpp"
 
 #ifndef PROPRIO_ROBOTS_DIR
 #error "PROPRIO_ROBOTS_DIR must name the folder of the built-in robot files"
@@ -13,76 +12,47 @@
 
 namespace proprio::cli::demo {
 namespace {
-
-namespace bar = proprio::robots::bar;
-
-// The static study's contact case: a segment at 70-80 % of the length, loaded at random.
-using StudyCase = bar::seg7;
-using StudySensors = bar::seg7_sensors;
 using StaticEstimator = Estimator<StudyCase, StudySensors, NoiseFor<StudyCase, StudySensors>, strategies::StaticLeastSquares>;
+}  // namespace
 
-template <class Model, class Sensors>
-using BankEstimator = Estimator<Model, Sensors, NoiseFor<Model, Sensors>, strategies::StaticLeastSquares>;
-
-template <std::size_t I>
-using CaseModel = std::tuple_element_t<I, bar::cases::models>;
-template <std::size_t I>
-using CaseSensors = std::tuple_element_t<I, bar::cases::sensors>;
-
-template <std::size_t I>
-BankEstimator<CaseModel<I>, CaseSensors<I>> bank_member() {
-  StaticLeastSquaresOptions o;
-  o.lambda = CaseSensors<I>::lambda;
-  o.compute_likelihood = true;  // projection residual: the identification score (switching.hpp)
-  return BankEstimator<CaseModel<I>, CaseSensors<I>>(default_noise<CaseModel<I>, CaseSensors<I>>(), o);
-}
-
-template <std::size_t... I>
-auto make_bank(std::index_sequence<I...>, const SwitchingOptions& options) {
-  using Bank = SwitchingEstimator<bar::cases, BankEstimator<CaseModel<I>, CaseSensors<I>>...>;
-  return std::make_unique<Bank>(bank_member<I>()..., options);
-}
-
-constexpr double kForceCutoffHz = 0.15;
-
-// Random force amplitude (RMS per component) that bends the bar's tip by `fraction` of its length
-// in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).
 double force_rms_for(const RobotRun& run, const std::vector<int>& cases, double fraction) {
   const Eigen::Vector3d lo = run.model.mesh.nodes.rowwise().minCoeff(), hi = run.model.mesh.nodes.rowwise().maxCoeff();
   return codegen::auto_force_rms(run.model, cases, fraction * bar::info::length / (hi - lo).norm());
 }
 
-// `force_rms` from force_rms_for (one factorization of K per call: computed once per study).
-codegen::InputSeries bar_inputs(const Settings& s, std::vector<int> schedule, double force_rms, double duration,
-                                double switch_period, std::uint64_t seed) {
+codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, double duration, double switch_period,
+                                std::uint64_t seed) {
   codegen::RandomInputOptions o;
   o.duration = duration;
   o.dt = bar::info::dt;
   o.seed = seed;
   o.force_rms = force_rms;
   // Quasi-static loading (the static estimator's premise, MATH.md §5): the force's band stays a
-  // decade below the bar's first natural frequency (1.5 Hz).
+  // decade below the bar's first natural frequency (1.5 Hz), with a 4th-order roll-off (-80 dB
+  // at 1.5 Hz: a 2nd-order one leaks enough that the 3 %-damped mode rings visibly). The
+  // process is stationary from t = 0 (warm-up) and the bar starts at its static equilibrium
+  // (run_ground_truth), so no start-up transient sets it vibrating either.
   o.force_cutoff_hz = kForceCutoffHz;
-  o.ramp = s.settle_s;
+  o.force_filter_order = 4;
+  o.warmup = 20.0 / kForceCutoffHz;
+  o.ramp = 0.0;
   o.contact_schedule = std::move(schedule);
   o.switch_period = switch_period;
-  o.switch_taper = 0.02;
+  if (switch_period > 0.0) {
+    // A moving contact presses: a mean force of kMovingMeanOverRms x the random part's RMS, in the
+    // bending plane (x, y; the bar's axis is z), lifting off and landing again over
+    // kMovingTaperS at each change of segment (0.3 s, half the first mode's period: a 20 ms
+    // taper rings the bar and the static bank then scores the ringing, docs/demo.md).
+    o.force_mean = Eigen::Vector3d(1, 1, 0) * (kMovingMeanOverRms * force_rms / std::sqrt(2.0));
+    o.switch_taper = kMovingTaperS;
+  }
   return codegen::RandomInputs(o).generate(0);
 }
 
-Eigen::Vector3d node_displacement(const codegen::FemModel& model, int node, const Eigen::VectorXd& x) {
-  Eigen::Vector3d u;
-  for (int c = 0; c < 3; ++c) {
-    const int i = free_dof(model, node, c);
-    u[c] = i < 0 ? 0.0 : x[i];
-  }
-  return u;
-}
-
-StudyResult static_study(const RobotRun& run, const Settings& s) {
+StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
   const double duration = s.quick ? 2.0 : 8.0;
   const double force_rms = force_rms_for(run, {StudyCase::contact_case}, 0.05);
-  const codegen::InputSeries inputs = bar_inputs(s, {StudyCase::contact_case}, force_rms, duration, 0.0, 11);
+  const codegen::InputSeries inputs = bar_inputs({StudyCase::contact_case}, force_rms, duration, 0.0, 11);
   const auto [visible, snr] = visible_force_directions<StudyCase, StudySensors>(force_rms);
   const codegen::ReducedModel& red = run.reduced.at(StudyCase::name);
   const Eigen::MatrixXd& Phi = run.Phi.at(StudyCase::name);
@@ -92,6 +62,7 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
   auto est = std::make_unique<StaticEstimator>(default_noise<StudyCase, StudySensors>(), options);
   if (est->status() != Status::ok) throw codegen::Error(std::string("bar static estimator: ") + to_string(est->status()));
   ImuFrontEnd<bar::info, StudySensors> imu(run.model, 21);
+  imu.level_on_first_sample();  // the run starts at the static equilibrium (bar_inputs)
 
   const int tip = nearest_node(run.model, Eigen::Vector3d(0, 0, bar::info::length));
   Trace tr;
@@ -105,10 +76,11 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
     tr.latency_ns.push_back(timed_ns([&] { st = est->step(y, imu.mask()); }));
     tr.status.push_back(static_cast<int>(st));
     xhat.noalias() = red.U1 * est->xi();
-    xproj.noalias() = Phi * est->force();
+    const Eigen::Vector3d f = StudyCase::force_basis() * est->force();  // contact x, y, z (MATH.md §7)
+    xproj.noalias() = Phi * f;
     tr.t.push_back(inputs.time(k));
     tr.force_true.push_back(inputs.force.col(k));
-    tr.force_est.push_back(est->force());
+    tr.force_est.push_back(f);
     tr.shape_err2.push_back((x - xhat).squaredNorm());
     tr.shape_err2_projected.push_back((x - xproj).squaredNorm());
     tr.shape_norm2.push_back(x.squaredNorm());
@@ -116,7 +88,7 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
     tr.probe_est.push_back(node_displacement(run.model, tip, xhat));
     tr.probe_projected.push_back(node_displacement(run.model, tip, xproj));
     if (k % vtu_every == 0) vtu.add(inputs.time(k), k, x, xproj);
-  });
+  }, /*from_static_equilibrium=*/true);
   vtu.finish();
 
   StudyResult res;
@@ -194,139 +166,17 @@ StudyResult static_study(const RobotRun& run, const Settings& s) {
   return res;
 }
 
-StudyResult moving_contact_study(const RobotRun& run, const Settings& s, const std::vector<int>& schedule, double period) {
-  const double duration = period * static_cast<double>(schedule.size());
-  const double force_rms = force_rms_for(run, schedule, 0.05);
-  const codegen::InputSeries inputs = bar_inputs(s, schedule, force_rms, duration, period, 12);
-  ImuFrontEnd<bar::info, StudySensors> imu(run.model, 22);
-
-  // 1. The ground truth and the IMU measurements, recorded (shape at the generated output nodes:
-  //    the IMU plates and segment centres, which every case's U1_out covers).
-  const std::vector<int> out_nodes = output_nodes<bar::info>();
-  using Measurement = ImuFrontEnd<bar::info, StudySensors>::Measurement;
-  std::vector<Measurement> ys;
-  std::vector<ImuMask> masks;
-  std::vector<Eigen::VectorXd> x_out;
-  run_ground_truth(run.model, inputs, [&](long, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
-    ys.push_back(imu.measure(x, v, a, inputs.dt));
-    masks.push_back(imu.mask());
-    Eigen::VectorXd xo(3 * static_cast<Eigen::Index>(out_nodes.size()));
-    for (std::size_t o = 0; o < out_nodes.size(); ++o)
-      xo.segment<3>(3 * static_cast<Eigen::Index>(o)) = node_displacement(run.model, out_nodes[o], x);
-    x_out.push_back(std::move(xo));
-  });
-
-  // 2. The switching bank on the record, as the real-time loop would run it, for a few
-  //    identification settings; the first is the reported one (chosen on the quick run's record,
-  //    docs/demo.md), the others show the sensitivity.
-  const Eigen::MatrixXd visible = visible_force_directions<StudyCase, StudySensors>(force_rms).first;
-  auto replay = [&](const SwitchingOptions& so) {
-    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so);
-    if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));
-    Trace tr;
-    tr.dt = inputs.dt;
-    for (std::size_t k = 0; k < ys.size(); ++k) {
-      Status st = Status::ok;
-      tr.latency_ns.push_back(timed_ns([&] { st = bank->step(ys[k], masks[k]); }));
-      tr.status.push_back(static_cast<int>(st));
-      tr.t.push_back(inputs.time(static_cast<long>(k)));
-      tr.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
-      tr.force_est.push_back(bank->force());
-      tr.shape_err2.push_back((x_out[k] - bank->node_displacements()).squaredNorm());
-      tr.shape_norm2.push_back(x_out[k].squaredNorm());
-      tr.case_true.push_back(inputs.contact[k]);
-      tr.case_est.push_back(static_cast<int>(bank->active_case()));
-    }
-    return tr;
-  };
-  std::vector<SwitchingOptions> settings;
-  for (double forgetting : {0.995, 0.98, 0.999})
-    for (double hysteresis : {20.0, 5.0}) {
-      SwitchingOptions so;
-      so.mode = SwitchingOptions::Mode::identify;
-      so.initial_case = static_cast<std::size_t>(schedule.front());
-      so.forgetting = forgetting;
-      so.hysteresis = hysteresis;
-      settings.push_back(so);
-    }
-  nlohmann::json sweep = nlohmann::json::array();
-  Trace tr;
-  for (std::size_t i = 0; i < settings.size(); ++i) {
-    Trace t = replay(settings[i]);
-    nlohmann::json m = identification_metrics(t, 0.05);
-    m["forgetting"] = settings[i].forgetting;
-    m["hysteresis"] = settings[i].hysteresis;
-    m["dwell"] = settings[i].dwell;
-    sweep.push_back(m);
-    if (i == 0) tr = std::move(t);
-  }
-
-  nlohmann::json j = {{"study", "bar_moving_contact"},
-                      {"robot", "bar"},
-                      {"n_dof", run.model.n()},
-                      {"case", "moving"},
-                      {"schedule", [&] {
-                         nlohmann::json a = nlohmann::json::array();
-                         for (int c : schedule) a.push_back(bar::info::case_names[static_cast<std::size_t>(c)]);
-                         return a;
-                       }()},
-                      {"switch_period_s", period},
-                      {"r", StudyCase::r},
-                      {"imus", StudySensors::imus},
-                      {"estimator", "SwitchingEstimator over the 10 generated StaticLeastSquares cases, identify mode"},
-                      {"shape_nodes", "the generated output nodes (IMU plates, segment centres)"},
-                      {"duration_s", duration},
-                      {"settling_s", s.settle_s}};
-  j.update(shape_metrics(tr, static_cast<int>(out_nodes.size()), s.settle_s));
-  j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
-  j.update(identification_metrics(tr, 0.05));
-  j["identification_settings"] = {{"forgetting", settings[0].forgetting}, {"hysteresis", settings[0].hysteresis}, {"dwell", settings[0].dwell}};
-  j["identification_sweep"] = sweep;
-  j["step_latency_ns_median"] = median(tr.latency_ns);
-
-  StudyResult res;
-  std::vector<double> ct, ce;
-  for (std::size_t k = 0; k < tr.t.size(); ++k) ct.push_back(tr.case_true[k]), ce.push_back(tr.case_est[k]);
-  const std::filesystem::path fig = s.out / "figures";
-  res.figures.push_back(plot(fig, "bar_moving_contact", "Bar: moving contact identified by the switching estimator", "t (s)",
-                             {{"segment", {{"true segment", tr.t, ct, "steps lw 2"}, {"identified", tr.t, ce, "steps"}}},
-                              {"|f| (N)", {{"truth", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_true) o.push_back(f.norm()); return o; }()},
-                                           {"estimate", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_est) o.push_back(f.norm()); return o; }()}}}}));
-  std::ostringstream md;
-  md << "## Bar, moving contact (beyond the thesis: MATH.md §8 with case identification)\n\n"
-     << "The contact moves every " << fmt(period) << " s through the segments " << j["schedule"].dump()
-     << "; a `SwitchingEstimator` over all " << bar::cases::count << " generated static estimators picks the active case "
-     << "by projection residual with hysteresis.\n\n"
-     << "| quantity | value |\n|---|---|\n"
-     << "| case identification accuracy (> 50 ms after each change) | " << fmt(j["case_identification_accuracy"].get<double>()) << " |\n"
-     << "| switch latency, mean | " << fmt(j["switch_latency_ms"].get<double>()) << " ms |\n"
-     << "| shape relative RMS error (output nodes) | " << fmt(j["shape_rel_rms_error"].get<double>()) << " |\n"
-     << "| force relative RMS error | " << fmt(j["force_rel_rms_error"]["total"].get<double>()) << " |\n"
-     << "| step latency of the bank, median | " << fmt(j["step_latency_ns_median"].get<double>()) << " ns |\n\n"
-     << "![moving contact](figures/bar_moving_contact.png)\n\n"
-     << "Sensitivity to the identification settings (same record):\n\n| forgetting | hysteresis | accuracy | switch latency |\n|---|---|---|---|\n";
-  for (const auto& m : sweep)
-    md << "| " << m["forgetting"].get<double>() << " | " << m["hysteresis"].get<double>() << " | "
-       << fmt(m["case_identification_accuracy"].get<double>()) << " | " << fmt(m["switch_latency_ms"].get<double>()) << " ms |\n";
-  md << "\n";
-  res.summary = j;
-  res.report = md.str();
-  return res;
-}
-
-}  // namespace
-
 std::vector<StudyResult> run_bar_studies(const Settings& s) {
   const std::vector<int> schedule = s.quick ? std::vector<int>{9, 5} : std::vector<int>{9, 5, 7, 3, 8, 6};
   const double period = s.quick ? 1.0 : 2.0;
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "bar.yaml", {StudyCase::name});
-  check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, generated_U1_out<StudyCase>(),
+  check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, StudyCase::U1_out(),
                              output_nodes<bar::info>());
   std::vector<StudyResult> out;
   progress("bar: static estimator study");
-  out.push_back(static_study(run, s));
+  out.push_back(bar_static_study(run, s));
   progress("bar: moving-contact study");
-  out.push_back(moving_contact_study(run, s, schedule, period));
+  out.push_back(bar_moving_contact_study(run, s, schedule, period));
   progress("");
   return out;
 }

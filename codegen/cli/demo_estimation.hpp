@@ -37,14 +37,30 @@ class ImuFrontEnd {
       if (f.init_from_accel(rest.accel) != Status::ok)
         throw codegen::Error("IMU " + p.name + ": its rest reading does not give an orientation");
       ImuPlate plate{p.p_ij, p.p_jk};
+      rest_[static_cast<std::size_t>(i)] = f.orientation();
       if (trackers_[static_cast<std::size_t>(i)].init(plate, f.orientation()) != Status::ok)
         throw codegen::Error("IMU " + p.name + ": invalid plate");
     }
   }
 
+  /// For a robot that starts deformed (at a static equilibrium): the first sample levels each
+  /// IMU's attitude filter from its accelerometer (heading kept at the rest convention, 0), so
+  /// the measurements relative to rest are right from the first sample.
+  void level_on_first_sample() { level_on_first_ = true; }
+
   /// y for the full-order state (x, v, a) at one sample; `dt` the sample period.
   const Measurement& measure(const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a, double dt) {
     synth_.sample(x, v, a, readings_);
+    if (level_on_first_) {
+      level_on_first_ = false;
+      for (int i = 0; i < imus; ++i) {
+        const auto& p = plates_[static_cast<std::size_t>(i)];
+        ImuAttitudeFilter f;
+        if (f.init_from_accel(readings_[static_cast<std::size_t>(i)].accel) != Status::ok ||
+            trackers_[static_cast<std::size_t>(i)].init(ImuPlate{p.p_ij, p.p_jk}, rest_[static_cast<std::size_t>(i)], f.orientation()) != Status::ok)
+          throw codegen::Error("IMU " + p.name + ": its first reading does not give an orientation");
+      }
+    }
     for (int i = 0; i < imus; ++i) {
       const auto& r = readings_[static_cast<std::size_t>(i)];
       RawImuSample s{r.accel, r.gyro};
@@ -69,6 +85,8 @@ class ImuFrontEnd {
   codegen::ImuSynthesizer synth_;
   std::vector<codegen::ImuReading> readings_;
   std::array<ImuPlateTracker, static_cast<std::size_t>(imus)> trackers_{};
+  std::array<Eigen::Quaterniond, static_cast<std::size_t>(imus)> rest_{};
+  bool level_on_first_ = false;
   std::array<ImuMeasurement, static_cast<std::size_t>(imus)> measurements_{};
   Measurement y_ = Measurement::Zero();
   ImuMask mask_{};
@@ -106,7 +124,7 @@ NoiseFor<Model, Sensors> noise_with_truncation_term() {
 /// Force directions the IMUs see above their noise (docs/demo.md): the right singular vectors of
 ///   G = R_d^{-1/2} H U_1 Kr^{-1} U_1^T A_e * f_rms
 /// (a static force of the run's RMS size, mapped to the displacement measurements in units of
-/// their noise) with singular value >= 1, within the case's observable basis (MATH.md §7). An
+/// their noise) with singular value >= 1, in contact-force coordinates (force_basis(), MATH.md §7). An
 /// axial force on a slender body moves no IMU plate's orientation: it is observable in rank, not
 /// in practice. Returns 3 x k (orthonormal) and the singular values.
 template <class Model, class Sensors>
@@ -114,16 +132,10 @@ std::pair<Eigen::MatrixXd, Eigen::VectorXd> visible_force_directions(double forc
   const Eigen::MatrixXd hu1 = Sensors::HU1(), kr = Model::Kr(), brf = Model::Brf();
   const Eigen::VectorXd r = Sensors::default_R_diagonal().tail(hu1.rows());  // displacement rows
   const Eigen::MatrixXd G = r.cwiseSqrt().cwiseInverse().asDiagonal() * hu1 * kr.llt().solve(brf) * force_rms;
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G * Model::observable_force_basis(), Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G, Eigen::ComputeFullV);
   Eigen::Index k = 0;
   while (k < svd.singularValues().size() && svd.singularValues()(k) >= 1.0) ++k;
-  return {Model::observable_force_basis() * svd.matrixV().leftCols(k), svd.singularValues()};
-}
-
-/// Output rows of U_1 of a generated case, as a dynamic matrix (for check_generated_is_current).
-template <class Model>
-Eigen::MatrixXd generated_U1_out() {
-  return Model::U1_out();
+  return {Model::force_basis() * svd.matrixV().leftCols(k), svd.singularValues()};
 }
 
 template <class Info>

@@ -32,7 +32,7 @@ constexpr double kPressureNoisePa = 50.0;
 
 std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "pneunet.yaml", {Model::name});
-  check_generated_is_current(run, pn::info::source_hash, pn::info::n, Model::name, generated_U1_out<Model>(),
+  check_generated_is_current(run, pn::info::source_hash, pn::info::n, Model::name, Model::U1_out(),
                              output_nodes<pn::info>());
   progress("pneunet: Kalman filter and momentum observer study");
   const double duration = s.quick ? 1.0 : 6.0;
@@ -76,21 +76,39 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   std::vector<Eigen::Vector3d> tip_true;
   std::map<long, Eigen::VectorXd> x_kept;
   Pressures p_measured = Pressures::Zero();
+  // Measurement consistency: the IMU path's error against the plates' true relative
+  // displacements and rates (strain included), in units of the generator's assumed noise.
+  const MeasurementLayout layout{Sensors::imus, Sensors::rates};
+  const Eigen::VectorXd r_assumed = Sensors::default_R_diagonal();
+  double e2_displacement = 0.0, e2_velocity = 0.0;
+  long e_samples = 0;
   run_ground_truth(run.model, inputs, [&](long k, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
     ys.push_back(imu.measure(x, v, a, inputs.dt));
     masks.push_back(imu.mask());
+    if (inputs.time(k) >= s.settle_s) {
+      ++e_samples;
+      for (int i = 0; i < Sensors::imus; ++i) {
+        const auto& nd = imu.plates()[static_cast<std::size_t>(i)].nodes;
+        Eigen::Matrix<double, 6, 1> d, dv;
+        d << node_displacement(run.model, nd[0], x) - node_displacement(run.model, nd[1], x),
+            node_displacement(run.model, nd[1], x) - node_displacement(run.model, nd[2], x);
+        dv << node_displacement(run.model, nd[0], v) - node_displacement(run.model, nd[1], v),
+            node_displacement(run.model, nd[1], v) - node_displacement(run.model, nd[2], v);
+        const int rd = layout.displacement_row(i);
+        e2_displacement += ((ys.back().segment<6>(rd) - d).array().square() / r_assumed.segment<6>(rd).array()).sum();
+        if (Sensors::rates) {
+          const int rv = layout.velocity_row(i);
+          e2_velocity += ((ys.back().segment<6>(rv) - dv).array().square() / r_assumed.segment<6>(rv).array()).sum();
+        }
+      }
+    }
     // Z_k = A1 Z_{k-1} + Af f_{k-1} + Ap p_{k-1} (MATH.md §4): the step at sample k predicts with
     // the pressure applied over the last sample period, then updates with y_k.
     pressures.push_back(p_measured);
     for (int c = 0; c < Model::p; ++c) p_measured[c] = inputs.pressure(c, k) + normal(rng);
     x2.push_back(x.squaredNorm());
     U1tx.push_back(red.U1.transpose() * x);
-    Eigen::Vector3d ut;
-    for (int c = 0; c < 3; ++c) {
-      const int i = free_dof(run.model, tip, c);
-      ut[c] = i < 0 ? 0.0 : x[i];
-    }
-    tip_true.push_back(ut);
+    tip_true.push_back(node_displacement(run.model, tip, x));
     if (kept(k)) x_kept[k] = x;
   });
   const Eigen::MatrixXd U1tU1 = red.U1.transpose() * red.U1;
@@ -110,8 +128,10 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     double walk_scale;     ///< C_f = walk_scale * the generator's default
     bool truncation;       ///< R with the truncation term of MATH.md §6
     bool gate;             ///< chi-square innovation gate on
+    double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (a plate-strain term)
   };
-  const std::vector<KalmanSetting> settings = {{"defaults + truncation term", 1.0, 1.0, true, true},
+  const std::vector<KalmanSetting> settings = {{"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
+                                               {"defaults + truncation term", 1.0, 1.0, true, true},
                                                {"generator defaults", 1.0, 1.0, false, true},
                                                {"defaults + truncation term, no gate", 1.0, 1.0, true, false},
                                                {"truncation term, Q_z x100", 100.0, 1.0, true, true},
@@ -128,6 +148,14 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   for (std::size_t si = 0; si < settings.size(); ++si) {
     const KalmanSetting& ks = settings[si];
     Noise noise = ks.truncation ? noise_with_truncation_term<Model, Sensors>() : default_noise<Model, Sensors>();
+    if (ks.rate_noise_scale != 1.0) {
+      // The plate is not rigid in the FE model: its strain rate is ~15 sigma of the gyro-rate
+      // rows (imu_error_over_assumed_noise), which the rigid-plate H of MATH.md §6 does not model.
+      Eigen::Matrix<double, Noise::ny, Noise::ny> R = noise.R();
+      const int nv = 6 * Sensors::imus;
+      R.topLeftCorner(nv, nv) *= ks.rate_noise_scale * ks.rate_noise_scale;
+      noise = Noise::make(R, noise.Qz(), noise.Cf());
+    }
     noise = Noise::make(noise.R(), ks.process_scale * noise.Qz(), ks.walk_scale * noise.Cf());
     AugmentedKalmanOptions ko;
     if (!ks.gate) ko.gate_probability = 1.0;
@@ -144,12 +172,12 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       const auto xi = kalman->xi();
       t.t.push_back(inputs.time(static_cast<long>(k)));
       t.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
-      t.force_est.push_back(kalman->force());
+      t.force_est.push_back(Model::force_basis() * kalman->force());  // contact x, y, z
       t.shape_err2.push_back(std::max(0.0, x2[k] - 2.0 * xi.dot(U1tx[k]) + xi.dot(U1tU1 * xi)));
       t.shape_norm2.push_back(x2[k]);
       if (reported) {
         latency_observer.push_back(timed_ns([&] { observer->core().observe(kalman->xi(), kalman->xi_dot(), pressures[k]); }));
-        t.force_alt.push_back(observer->force());
+        t.force_alt.push_back(Model::force_basis() * observer->force());
         t.probe_true.push_back(tip_true[k]);
         t.probe_est.push_back(U1_tip_rows * xi);
         if (x_kept.count(static_cast<long>(k))) xhat_kept[static_cast<long>(k)] = red.U1 * xi;
@@ -188,6 +216,11 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j["step_latency_ns_median"] = median(tr.latency_ns);
   j["kalman_rejections"] = rejections;
+  // RMS of (IMU measurement - true plate relative motion) / assumed noise sigma: 1 if R is right.
+  j["imu_error_over_assumed_noise"] = {
+      {"displacement", std::sqrt(e2_displacement / std::max(1.0, 6.0 * Sensors::imus * static_cast<double>(e_samples)))},
+      {"velocity", Sensors::rates ? nlohmann::json(std::sqrt(e2_velocity / std::max(1.0, 6.0 * Sensors::imus * static_cast<double>(e_samples))))
+                                  : nlohmann::json(nullptr)}};
   j["kalman_setting"] = settings.front().name;
   j["kalman_sweep"] = sweep;
   double tip_max = 0.0, tip2 = 0.0;

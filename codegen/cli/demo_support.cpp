@@ -112,11 +112,22 @@ std::vector<codegen::ImuPlate> plates_from_nodes(const codegen::FemModel& model,
   return plates;
 }
 
+Eigen::Vector3d node_displacement(const codegen::FemModel& model, int node, const Eigen::VectorXd& x) {
+  Eigen::Vector3d u;
+  for (int c = 0; c < 3; ++c) {
+    const int i = free_dof(model, node, c);
+    u[c] = i < 0 ? 0.0 : x[i];
+  }
+  return u;
+}
+
 void run_ground_truth(const codegen::FemModel& model, const codegen::InputSeries& inputs,
                       const std::function<void(long, const Eigen::VectorXd&, const Eigen::VectorXd&,
-                                               const Eigen::VectorXd&)>& observer) {
+                                               const Eigen::VectorXd&)>& observer,
+                      bool from_static_equilibrium) {
   Eigen::VectorXd v_prev = Eigen::VectorXd::Zero(model.n()), a(model.n());
   codegen::ScenarioOptions options;
+  options.start_at_static_equilibrium = from_static_equilibrium;
   options.observer = [&](long k, const codegen::PmiSimulator& sim) {
     if (k == 0) a.setZero();
     else a = (sim.v() - v_prev) / sim.dt();

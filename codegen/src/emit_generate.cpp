@@ -214,6 +214,27 @@ std::uint64_t fnv1a64(std::string_view bytes) {
   return h;
 }
 
+// Documented in emit.hpp (MATH.md §7).
+void restrict_to_observable_forces(GeneratedCase& c, bool rates) {
+  const Eigen::Index qc = c.model.force_inputs;
+  const Eigen::MatrixXd& basis = c.observability.observable_force_basis;
+  c.removed_force_directions = c.observability.unobservable_force_directions;
+  if (basis.cols() == qc) {
+    c.force_basis = Eigen::MatrixXd::Identity(qc, qc);
+    return;
+  }
+  if (basis.cols() == 0)
+    throw GenerateError("contact case '" + c.model.name +
+                        "': no contact-force direction reaches the reduced motion (Af = 0, MATH.md §7); "
+                        "the contact group lies where the retained modes do not move");
+  c.force_basis = basis;
+  c.model.Br_f = c.model.Br_f * basis;
+  c.discrete.Af = c.discrete.Af * basis;
+  c.model.force_inputs = static_cast<int>(basis.cols());
+  c.observability = analyze_observability(c.HU1, c.discrete.A1, c.discrete.Af, rates);
+  c.observability.unobservable_force_directions = c.removed_force_directions;
+}
+
 GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options) {
   const std::string bytes = read_bytes(robot_file);
   report(options, "reading " + robot_file.filename().string(), 0.0);
@@ -284,10 +305,11 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
     c.HU1 = H * c.model.U1;
     c.HU2 = H * c.model.U2;
     c.observability = analyze_observability(c.HU1, c.discrete.A1, c.discrete.Af, g.rates);
+    restrict_to_observable_forces(c, g.rates);
     if (!c.observability.observable() && unobservable.empty())
       unobservable = "contact case '" + c.model.name + "': " + c.observability.describe();
     const int ci = model.contact_index(c.model.name);
-    const Eigen::MatrixXd Ae = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(ci)].A_e);
+    const Eigen::MatrixXd Ae = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(ci)].A_e) * c.force_basis;
     c.Phi = Kf.solve(Ae);
     if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD solve K^-1 A_e failed for case '" + c.model.name + "'");
     // (3.5): f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, as a least-squares solve (QR) for stability.

@@ -187,7 +187,9 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
        "/// Z_{k+1} = A1 Z_k + Af f_k + Ap p_k with Z = [xi'; xi]. Satisfies proprio's model concept.\n";
   s += "struct " + cn + " {\n";
   s += "  static constexpr int r = " + num(r) + ";  ///< reduced order\n";
-  s += "  static constexpr int q = " + num(q) + ";  ///< contact-force components\n";
+  s += "  static constexpr int q = " + num(q) + ";  ///< estimated force components (along force_basis())\n";
+  s += "  static constexpr int contact_force_components = " + num(static_cast<Eigen::Index>(c.force_basis.rows())) +
+       ";  ///< x, y, z of the contact group's resultant\n";
   s += "  static constexpr int p = " + num(p) + ";  ///< pressure chambers\n";
   s += "  static constexpr int outputs = " + num(no) + ";  ///< output nodes (info::output_names)\n";
   s += "  static constexpr int contact_case = " + num(static_cast<Eigen::Index>(index)) + ";  ///< index in cases::models\n";
@@ -199,8 +201,6 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
   s += "  static constexpr double alpha = " + num(m.alpha) + ", beta = " + num(m.beta) + ";  ///< Rayleigh damping\n";
   s += "  static constexpr double energy_retained = " + num(m.energy_retained) + ";  ///< sum_{i<=r} sigma_i / sum sigma_i\n";
   s += "  static constexpr double lowest_frequency_hz = " + num(c.lowest_frequency_hz) + ";  ///< of (Kr, Mr)\n";
-  s += "  static constexpr int observable_forces = " + num(static_cast<Eigen::Index>(c.observability.observable_force_basis.cols())) +
-       ";  ///< force directions that reach the reduced motion (MATH.md §7)\n";
   const auto& d = c.discrete;
   matrix_fn(s, "A1", d.A1, "2r x 2r PMI state matrix (MATH.md §4)");
   matrix_fn(s, "Af", d.Af, "2r x q contact-force input (MATH.md §4)");
@@ -217,8 +217,10 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
   vector_fn(s, "hankel_values", m.hankel_values.head(nh), "leading position Hankel values sigma_i of the full model (MATH.md §3)");
   vector_fn(s, "reduced_hankel_values", m.reduced_hankel_values, "the reduced model's own Hankel values");
   vector_fn(s, "sigma2", m.sigma2, "Hankel values of U_2's columns (truncation term, MATH.md §6)");
-  matrix_fn(s, "observable_force_basis", c.observability.observable_force_basis,
-            "q x observable_forces: orthonormal basis of the force directions that reach the motion (range of Af^T)");
+  matrix_fn(s, "force_basis", c.force_basis,
+            "contact_force_components x q: the contact force is force_basis() f (identity unless a direction is removed, MATH.md §7)");
+  matrix_fn(s, "removed_force_directions", c.removed_force_directions,
+            "contact_force_components x (contact_force_components - q): null space of Af, never reaches the reduced motion (MATH.md §7)");
   vector_fn(s, "force_scale", c.force_scale, "f0 per force component (N): moves the farthest node by force_scale_fraction L");
   s += "};\n\n";
 
@@ -417,7 +419,8 @@ std::string generation_report_json(const GeneratedRobot& g, int indent) {
     k["augmented_dim"] = c.observability.augmented_dim;
     k["observable"] = c.observability.observable();
     k["observability"] = c.observability.describe();
-    k["observable_forces"] = c.observability.observable_force_basis.cols();
+    k["contact_force_components"] = c.force_basis.rows();
+    k["removed_force_directions"] = c.removed_force_directions.cols();
     k["lambda"] = c.lambda;
     k["force_scale_n"] = vec(c.force_scale);
     k["lowest_frequency_hz"] = c.lowest_frequency_hz;

@@ -151,12 +151,14 @@ std::string ObservabilityReport::describe() const {
   s << "H U_1 has rank " << hu1_rank << " of r = " << r;
   if (hu1_rank < r) s << " (not observable: add IMUs or move them; MATH.md §7 needs full column rank)";
   s << "; augmented observability rank " << augmented_rank << " of " << augmented_dim << "; "
-    << observable_force_basis.cols() << " of " << q << " force directions observable";
+    << observable_force_basis.cols() << " of " << observable_force_basis.cols() + unobservable_force_directions.cols()
+    << " force directions observable";
   if (unobservable_force_directions.cols() > 0) {
     s << ", not observable (null space of Af, no effect on the reduced motion):";
     for (Eigen::Index j = 0; j < unobservable_force_directions.cols(); ++j) {
       s << " [";
-      for (Eigen::Index i = 0; i < q; ++i) s << (i ? ", " : "") << unobservable_force_directions(i, j);
+      for (Eigen::Index i = 0; i < unobservable_force_directions.rows(); ++i)
+        s << (i ? ", " : "") << unobservable_force_directions(i, j);
       s << "]";
     }
   }

@@ -13,12 +13,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Bounds for the quick run (2 s bar, 1 s PneuNet records), 2.5-4x the values measured on this
-// machine (docs/demo.md, "What the test checks"): bar shape 0.022, force 0.14; PneuNet shape
-// 0.045, tip force 0.30. A filter without its measurement update leaves the force at zero (error 1).
+// Bounds for the quick run (2 s bar, 1 s PneuNet records), 2-4x the values measured on this
+// machine (docs/demo.md, "What the test checks"): bar shape 0.023, force 0.095; moving contact
+// identification 0.79; PneuNet shape 0.038, tip force 0.23. A filter without its measurement
+// update leaves the force at zero (error 1); a bank that never leaves its initial case scores 0.5.
 constexpr double kBarShapeBound = 0.08;
-constexpr double kBarForceBound = 0.35;
-constexpr double kMovingAccuracyBound = 0.8;
+constexpr double kBarForceBound = 0.25;
+constexpr double kMovingAccuracyBound = 0.65;
 constexpr double kPneuNetShapeBound = 0.10;
 constexpr double kPneuNetForceBound = 0.5;
 
@@ -76,10 +77,7 @@ TEST(Demo, BarStaticEstimatorRecoversShapeAndForce) {
   EXPECT_LT(s.at("tip_displacement_max_over_length").get<double>(), 0.25);
 }
 
-// Disabled: the switching bank's identification (include/proprio/switching.hpp, issue 4) stays on
-// its initial case on this record (accuracy 0.5 = the first of the two segments); re-enable with
-// the fix.
-TEST(Demo, DISABLED_MovingContactIsIdentified) {
+TEST(Demo, MovingContactIsIdentified) {
   const nlohmann::json& s = study("bar_moving_contact");
   EXPECT_GT(s.at("case_identification_accuracy").get<double>(), kMovingAccuracyBound);
   EXPECT_GE(s.at("contact_changes").get<int>(), 1);

@@ -248,6 +248,51 @@ TEST(Generate, AllowUnobservableMarksTheSensorSet) {
   EXPECT_NE(it->text.find("static constexpr bool observable = false;"), std::string::npos);
 }
 
+TEST(Generate, ForceDirectionsOutsideTheReducedMotionAreRemovedFromTheForceBasis) {
+  // Every direction reaches the r = 6 motion: the basis is the identity (components stay x, y, z).
+  for (const auto& c : generated().cases) {
+    EXPECT_EQ(c.model.force_inputs, 3) << c.model.name;
+    EXPECT_TRUE(c.force_basis.isIdentity()) << c.model.name;
+    EXPECT_EQ(c.removed_force_directions.cols(), 0) << c.model.name;
+  }
+  // A case whose contact cannot push along one direction (Af and Brf see only fx and fy + 2 fz):
+  // that direction is removed from the estimated force basis (MATH.md §7).
+  GeneratedCase c = generated().cases.front();
+  const Eigen::Index r = c.model.r;
+  Eigen::Matrix3d mix;  // columns: what fx, fy, fz do; fz acts as 2 fy
+  mix << 1, 0, 0, 0, 1, 2, 0, 0, 0;
+  const Eigen::MatrixXd Brf_contact = c.model.Br_f * mix, Af_contact = c.discrete.Af * mix;
+  c.model.Br_f = Brf_contact;
+  c.discrete.Af = Af_contact;
+  c.observability = analyze_observability(c.HU1, c.discrete.A1, c.discrete.Af, generated().rates);
+  restrict_to_observable_forces(c, generated().rates);
+  ASSERT_EQ(c.model.force_inputs, 2);
+  ASSERT_EQ(c.force_basis.rows(), 3);
+  ASSERT_EQ(c.force_basis.cols(), 2);
+  ASSERT_EQ(c.removed_force_directions.cols(), 1);
+  EXPECT_TRUE((c.force_basis.transpose() * c.force_basis).isIdentity(1e-12));
+  EXPECT_LT((c.force_basis.transpose() * c.removed_force_directions).norm(), 1e-12);
+  // The removed direction is the one with no effect, (0, 2, -1)/sqrt 5 up to sign ...
+  EXPECT_NEAR(std::abs(c.removed_force_directions.col(0).dot(Eigen::Vector3d(0, 2, -1).normalized())), 1.0, 1e-9);
+  // ... and the reduced model in the basis reproduces every contact force's effect: Af B B^T = Af.
+  EXPECT_EQ(c.discrete.Af.cols(), 2);
+  EXPECT_LT(rel(c.discrete.Af * c.force_basis.transpose(), Af_contact), 1e-12);
+  EXPECT_LT(rel(c.model.Br_f * c.force_basis.transpose(), Brf_contact), 1e-12);
+  EXPECT_EQ(c.observability.augmented_dim, 2 * r + 2);
+  EXPECT_NE(c.observability.describe().find("2 of 3 force directions observable"), std::string::npos) << c.observability.describe();
+  // No direction at all: a clear error.
+  GeneratedCase none = generated().cases.front();
+  none.discrete.Af.setZero();
+  none.model.Br_f.setZero();
+  none.observability = analyze_observability(none.HU1, none.discrete.A1, none.discrete.Af, generated().rates);
+  try {
+    restrict_to_observable_forces(none, generated().rates);
+    FAIL() << "a case without any observable force direction was accepted";
+  } catch (const GenerateError& e) {
+    EXPECT_NE(std::string(e.what()).find("no contact-force direction reaches the reduced motion"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Generate, CaseNamesMustBeUsableIdentifiers) {
   const std::string yaml = robot_yaml(kTwoImus, "[{name: info, region: {plane: {point: [0, 0, 0.08], normal: [0, 0, 1]}}}]");
   const RobotSpec robot = parse_robot(yaml);

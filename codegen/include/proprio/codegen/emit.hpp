@@ -87,8 +87,13 @@ struct GeneratedCase {
   ReducedDiscreteModel discrete;    ///< A1, Af, Ap (MATH.md §4)
   Eigen::MatrixXd HU1;              ///< 6m x r
   Eigen::MatrixXd HU2;              ///< 6m x extra: truncation term of R_eff (MATH.md §6)
-  ObservabilityReport observability;
-  Eigen::MatrixXd Phi;              ///< n x q, K^-1 A_e (MATH.md §5)
+  ObservabilityReport observability;  ///< of the emitted model (after the force basis below)
+  /// MATH.md §7: the contact-force components (3) map to the q estimated ones by
+  /// f_contact = force_basis f. Identity when every direction reaches the reduced motion; else an
+  /// orthonormal basis of the range of Af^T, and the model's Af, Brf, Phi act on f (q < 3).
+  Eigen::MatrixXd force_basis;
+  Eigen::MatrixXd removed_force_directions;  ///< 3 x (3 - q): the null space of Af, reported
+  Eigen::MatrixXd Phi;              ///< n x q, K^-1 A_e force_basis (MATH.md §5)
   Eigen::MatrixXd projection_gain;  ///< q x r, (Phi^T Phi)^-1 Phi^T U_1 (3.5)
   Eigen::MatrixXd U1_out;           ///< 3 outputs x r
   Eigen::MatrixXd Phi_out;          ///< 3 outputs x q
@@ -122,6 +127,16 @@ struct GeneratedRobot {
   std::vector<int> global_of_free;   ///< free dof i is global dof 3 node + c
   DefaultNoise noise;
 };
+
+/// MATH.md §7, applied by generate() to every case after its observability analysis: force
+/// directions in the null space of Af never reach the reduced motion. They are reported
+/// (removed_force_directions) and removed from the estimated force basis: the case then takes f
+/// in the orthonormal basis B = force_basis of the range of Af^T (Af B, Brf B, q = rank Af; the
+/// caller multiplies A_e by B before computing Phi), and f_contact = B f. With every direction
+/// reaching the motion B = I, so f stays the contact's x, y, z. Throws GenerateError when no
+/// direction does. (The reduction keeps every input's static response, so on generate()'s path
+/// only a degenerate A_e can lose a direction.)
+void restrict_to_observable_forces(GeneratedCase& c, bool rates);
 
 /// Run the whole pipeline on a robot file (its bytes are hashed into the banner).
 GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options = {});

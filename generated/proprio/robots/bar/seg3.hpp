@@ -13,7 +13,8 @@ namespace proprio::robots::bar {
 /// Z_{k+1} = A1 Z_k + Af f_k + Ap p_k with Z = [xi'; xi]. Satisfies proprio's model concept.
 struct seg3 {
   static constexpr int r = 8;  ///< reduced order
-  static constexpr int q = 3;  ///< contact-force components
+  static constexpr int q = 3;  ///< estimated force components (along force_basis())
+  static constexpr int contact_force_components = 3;  ///< x, y, z of the contact group's resultant
   static constexpr int p = 0;  ///< pressure chambers
   static constexpr int outputs = 19;  ///< output nodes (info::output_names)
   static constexpr int contact_case = 3;  ///< index in cases::models
@@ -25,7 +26,6 @@ struct seg3 {
   static constexpr double alpha = 0.5, beta = 0.002;  ///< Rayleigh damping
   static constexpr double energy_retained = 0.999012410454723;  ///< sum_{i<=r} sigma_i / sum sigma_i
   static constexpr double lowest_frequency_hz = 1.485634970663148;  ///< of (Kr, Mr)
-  static constexpr int observable_forces = 3;  ///< force directions that reach the reduced motion (MATH.md §7)
   /// 2r x 2r PMI state matrix (MATH.md §4)
   static Eigen::Matrix<double, 16, 16> A1() {
     static constexpr double d[256] = {
@@ -438,14 +438,16 @@ struct seg3 {
     };
     return Eigen::Map<const Eigen::Matrix<double, 4, 1>>(d);
   }
-  /// q x observable_forces: orthonormal basis of the force directions that reach the motion (range of Af^T)
-  static Eigen::Matrix<double, 3, 3> observable_force_basis() {
+  /// contact_force_components x q: the contact force is force_basis() f (identity unless a direction is removed, MATH.md §7)
+  static Eigen::Matrix<double, 3, 3> force_basis() {
     static constexpr double d[9] = {
-        0.9681982724774817, 0.2501835882464311, -0.0005266343706171987, -0.2501657826606545,
-        0.9680995747366264, -0.014152546786544498, -0.0030309004276470007, 0.013834217249390574,
-        0.9998997090087057
+        1, 0, 0, 0, 1, 0, 0, 0, 1
     };
     return Eigen::Map<const Eigen::Matrix<double, 3, 3>>(d);
+  }
+  /// contact_force_components x (contact_force_components - q): null space of Af, never reaches the reduced motion (MATH.md §7)
+  static Eigen::Matrix<double, 3, 0> removed_force_directions() {
+    return Eigen::Matrix<double, 3, 0>();
   }
   /// f0 per force component (N): moves the farthest node by force_scale_fraction L
   static Eigen::Matrix<double, 3, 1> force_scale() {

@@ -13,7 +13,8 @@ namespace proprio::robots::bar {
 /// Z_{k+1} = A1 Z_k + Af f_k + Ap p_k with Z = [xi'; xi]. Satisfies proprio's model concept.
 struct seg4 {
   static constexpr int r = 7;  ///< reduced order
-  static constexpr int q = 3;  ///< contact-force components
+  static constexpr int q = 3;  ///< estimated force components (along force_basis())
+  static constexpr int contact_force_components = 3;  ///< x, y, z of the contact group's resultant
   static constexpr int p = 0;  ///< pressure chambers
   static constexpr int outputs = 19;  ///< output nodes (info::output_names)
   static constexpr int contact_case = 4;  ///< index in cases::models
@@ -25,7 +26,6 @@ struct seg4 {
   static constexpr double alpha = 0.5, beta = 0.002;  ///< Rayleigh damping
   static constexpr double energy_retained = 0.9991731164789077;  ///< sum_{i<=r} sigma_i / sum sigma_i
   static constexpr double lowest_frequency_hz = 1.4856348981142369;  ///< of (Kr, Mr)
-  static constexpr int observable_forces = 3;  ///< force directions that reach the reduced motion (MATH.md §7)
   /// 2r x 2r PMI state matrix (MATH.md §4)
   static Eigen::Matrix<double, 14, 14> A1() {
     static constexpr double d[196] = {
@@ -392,14 +392,16 @@ struct seg4 {
     };
     return Eigen::Map<const Eigen::Matrix<double, 4, 1>>(d);
   }
-  /// q x observable_forces: orthonormal basis of the force directions that reach the motion (range of Af^T)
-  static Eigen::Matrix<double, 3, 3> observable_force_basis() {
+  /// contact_force_components x q: the contact force is force_basis() f (identity unless a direction is removed, MATH.md §7)
+  static Eigen::Matrix<double, 3, 3> force_basis() {
     static constexpr double d[9] = {
-        0.011221619248237549, 0.9999178083726135, 0.00620094837560331, 0.9999369918450437,
-        -0.011223238540131047, 0.00022639910748353847, -0.0002959752221668896,
-        -0.006198017100704864, 0.9999807483060297
+        1, 0, 0, 0, 1, 0, 0, 0, 1
     };
     return Eigen::Map<const Eigen::Matrix<double, 3, 3>>(d);
+  }
+  /// contact_force_components x (contact_force_components - q): null space of Af, never reaches the reduced motion (MATH.md §7)
+  static Eigen::Matrix<double, 3, 0> removed_force_directions() {
+    return Eigen::Matrix<double, 3, 0>();
   }
   /// f0 per force component (N): moves the farthest node by force_scale_fraction L
   static Eigen::Matrix<double, 3, 1> force_scale() {

@@ -1,0 +1,36 @@
+// `proprio demo`, bar studies (thesis §4.1), shared between demo_bar.cpp (the static estimator on
+// one segment) and demo_bar_moving.cpp (the contact moving between segments; the 10-case bank is
+// in its own translation unit because it is the slowest code of the program to compile).
+#pragma once
+
+#include "demo.hpp"
+#include "demo_estimation.hpp"
+#include "proprio/robots/bar/bar.hpp"
+
+namespace proprio::cli::demo {
+
+namespace bar = proprio::robots::bar;
+
+// The static study's contact case: a segment at 70-80 % of the length, loaded at random.
+using StudyCase = bar::seg7;
+using StudySensors = bar::seg7_sensors;
+
+inline constexpr double kForceCutoffHz = 0.15;
+// Moving contact (bar_inputs): mean force over the random part's RMS, the random part's static
+// tip deflection over the length, and the lift-off / landing taper at a change of segment.
+inline constexpr double kMovingMeanOverRms = 3.0;
+inline constexpr double kMovingRmsFraction = 0.03;
+inline constexpr double kMovingTaperS = 0.3;
+
+/// Random force amplitude (RMS per component) that bends the bar's tip by `fraction` of its
+/// length in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).
+double force_rms_for(const RobotRun& run, const std::vector<int>& cases, double fraction);
+/// The bar's random force record (quasi-static: see the definition); `force_rms` from
+/// force_rms_for (one factorization of K per call: computed once per study).
+codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, double duration, double switch_period,
+                                std::uint64_t seed);
+
+StudyResult bar_static_study(const RobotRun& run, const Settings& s);
+StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, const std::vector<int>& schedule, double period);
+
+}  // namespace proprio::cli::demo
