@@ -166,24 +166,73 @@ TEST(AugmentedKalman, MaskedImuEqualsEstimatorWithoutIt) {
   EXPECT_LT((kf.core().state().head<8>() - zp).norm(), 1e-14 * zp.norm() + 1e-300);
 }
 
-TEST(AugmentedKalman, CompressedUpdateIsExact) {
-  AugmentedKalmanOptions fast, general;
-  fast.compute_likelihood = general.compute_likelihood = true;
-  general.compress_measurement = false;
-  SynKF a(syn_noise(), fast), b(syn_noise(), general);
+namespace {
+/// 500 noisy samples of the Syn truth (constant force, two chambers), for comparing two
+/// evaluations of the same filter: `step(k, y, p)` steps both and checks them.
+template <class Step>
+void same_samples(Step&& step) {
   ReducedTruth<Syn, SynImus> truth;
   truth.sigma = 1e-4;
   for (int k = 0; k < 500; ++k) {
     const Vec<2> p(0.2, std::cos(0.02 * k));
     truth.step(Vec<3>(0.5, 0.0, -1.0), p);
-    const Vec<24> y = truth.measure();
+    step(k, truth.measure(), p);
+  }
+}
+}  // namespace
+
+TEST(AugmentedKalman, CompressedUpdateIsExact) {
+  AugmentedKalmanOptions fast, general;
+  fast.compute_likelihood = general.compute_likelihood = true;
+  general.compress_measurement = false;
+  SynKF a(syn_noise(), fast), b(syn_noise(), general);
+  same_samples([&](int, const Vec<24>& y, const Vec<2>& p) {
     ASSERT_EQ(a.step(y, p), Status::ok);
     ASSERT_EQ(b.step(y, p), Status::ok);
     ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
     ASSERT_NEAR(a.last_log_likelihood(), b.last_log_likelihood(), 1e-8 * std::abs(b.last_log_likelihood()));
-  }
+  });
   EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
   EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
+}
+
+TEST(AugmentedKalman, PmiPredictionEqualsGenericPrediction) {
+  // predict_pmi() (2 r x^2 multiply-adds) against the blockwise F P F^T, on a PMI model (found
+  // as such) and on masked samples too (the prediction is shared by both update paths).
+  AugmentedKalmanOptions pmi, generic;
+  generic.exploit_pmi_structure = false;
+  SynKF a(syn_noise(), pmi), b(syn_noise(), generic);
+  ASSERT_TRUE(a.core().pmi_prediction());
+  ASSERT_FALSE(b.core().pmi_prediction());
+  same_samples([&](int k, const Vec<24>& y, const Vec<2>& p) {
+    const ImuMask mask = (k % 50 == 7) ? ImuMask::only_missing(1) : ImuMask{};
+    ASSERT_EQ(a.step(y, p, mask), b.step(y, p, mask)) << "step " << k;
+  });
+  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
+  EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
+  // a transition without the PMI structure is not mistaken for one
+  auto m = model_data<Syn>();
+  EXPECT_TRUE(detail::pmi_structured(m));
+  m.A1(4, 1) += 1e-6;  // lower-left block (xi row) of A1
+  EXPECT_FALSE(detail::pmi_structured(m));
+  m = model_data<Syn>();
+  m.Af(7, 2) += 1e-9;  // lower half of Af (tolerance: 1e-12 of the largest entry of A1, Af, Ap)
+  EXPECT_FALSE(detail::pmi_structured(m));
+}
+
+TEST(SteadyStateKalman, CompressedStepIsExact) {
+  SteadyStateKalmanOptions fast, full;
+  fast.compute_likelihood = full.compute_likelihood = true;
+  full.compress_measurement = false;
+  SynSS a(syn_noise(), fast), b(syn_noise(), full);
+  ASSERT_EQ(a.status(), Status::ok);
+  same_samples([&](int k, Vec<24> y, const Vec<2>& p) {
+    if (k == 300) y(3) += 1.0;  // an outlier: both gates must fire
+    ASSERT_EQ(a.step(y, p), b.step(y, p)) << "step " << k;
+    ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
+  });
+  EXPECT_EQ(a.core().rejections(), 1u);
+  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
 }
 
 TEST(AugmentedKalman, GateRejectsOutliersAndCounts) {
@@ -246,6 +295,33 @@ void persistent_change_reconverges(bool compress) {
 
 TEST(AugmentedKalman, ForcedUpdateAfterPersistentChangeReconverges) { persistent_change_reconverges(true); }
 TEST(AugmentedKalman, ForcedUpdateReconvergesOnTheGeneralPath) { persistent_change_reconverges(false); }
+
+TEST(SteadyStateKalman, ReacquiresAfterAJumpOfTheState) {
+  // The benchmark's failure: samples that jump (its input sequence wraps around) trip the gate;
+  // with one forced update per max_consecutive_rejections + 1 samples the constant-gain filter
+  // diverged geometrically. Now it takes every sample after the forced one until the gate passes.
+  SynSS ss(syn_noise());
+  ASSERT_EQ(ss.status(), Status::ok);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  const Vec<3> f(0.5, -0.3, 0.8);
+  auto p_at = [](int k) { return Vec<2>(std::sin(0.01 * k), std::cos(0.013 * k)); };
+  for (int k = 0; k < 1000; ++k) {
+    truth.step(f, p_at(k));
+    ASSERT_TRUE(advanced(ss.step(truth.measure(), p_at(k))));
+  }
+  truth.Z *= -1.0;  // the jump
+  const int nmax = SteadyStateKalmanOptions{}.max_consecutive_rejections;
+  for (int k = 1000; k < 1600; ++k) {
+    truth.step(f, p_at(k));
+    const Status st = ss.step(truth.measure(), p_at(k));
+    if (k < 1000 + nmax) ASSERT_EQ(st, Status::outlier_rejected) << "step " << k;
+    if (k >= 1000 + nmax) ASSERT_EQ(st, Status::ok) << "step " << k;
+  }
+  EXPECT_EQ(ss.core().rejections(), static_cast<std::uint64_t>(nmax + 1));
+  EXPECT_LT((ss.force() - f).norm(), 0.05 * f.norm());
+  EXPECT_LT((ss.xi() - truth.xi()).norm(), 1e-2 * truth.xi().norm());
+}
 
 TEST(Noise, ValidatedAtConstruction) {
   SynNoise::RMatrix R = SynNoise::RMatrix::Identity();

@@ -66,6 +66,208 @@ inline double chi_square_quantile(int dof, double probability) {
   return 0.5 * (lo + hi);
 }
 
+/// True when both sizes of the expression are known at compile time.
+template <class D>
+inline constexpr bool fixed_size_v = D::RowsAtCompileTime != Eigen::Dynamic && D::ColsAtCompileTime != Eigen::Dynamic;
+
+/// How product_into() combines a * b with its destination.
+enum class Accumulate { assign, add, subtract };
+
+/// A fixed-length column held as segments of 8k, 4, 2 and 1 entries. Eigen vectorizes a
+/// fixed-size vector with the largest packet whose size divides its length, so a 15-vector runs
+/// in 2-double (SSE) packets even with AVX-512 (7 packets and a scalar per operation); split as
+/// 8 + 4 + 2 + 1 it takes one AVX-512, one AVX and one SSE packet and a scalar. With SSE2 only
+/// the operation count is unchanged.
+template <int Rows>
+struct SplitColumn {
+  static constexpr int H = Rows - Rows % 8, R4 = (Rows % 8) >= 4 ? 4 : 0, R2 = (Rows % 4) >= 2 ? 2 : 0, R1 = Rows % 2;
+  static constexpr int O4 = H, O2 = H + R4, O1 = H + R4 + R2;
+  Eigen::Matrix<double, H, 1> h;
+  Eigen::Matrix<double, R4, 1> q4;
+  Eigen::Matrix<double, R2, 1> q2;
+  Eigen::Matrix<double, R1, 1> q1;
+
+  void zero() noexcept {
+    if constexpr (H > 0) h.setZero();
+    if constexpr (R4 > 0) q4.setZero();
+    if constexpr (R2 > 0) q2.setZero();
+    if constexpr (R1 > 0) q1.setZero();
+  }
+  template <class C>
+  void load(const C& c) noexcept {
+    if constexpr (H > 0) h = c.template segment<H>(0);
+    if constexpr (R4 > 0) q4 = c.template segment<R4>(O4);
+    if constexpr (R2 > 0) q2 = c.template segment<R2>(O2);
+    if constexpr (R1 > 0) q1 = c.template segment<R1>(O1);
+  }
+  /// c = this * s (s = 1: a plain store)
+  template <class C>
+  void store(C&& c, double s = 1.0) const noexcept {
+    if constexpr (H > 0) c.template segment<H>(0) = h * s;
+    if constexpr (R4 > 0) c.template segment<R4>(O4) = q4 * s;
+    if constexpr (R2 > 0) c.template segment<R2>(O2) = q2 * s;
+    if constexpr (R1 > 0) c.template segment<R1>(O1) = q1 * s;
+  }
+  /// this += s * c
+  template <class C>
+  void add(const C& c, double s) noexcept {
+    if constexpr (H > 0) h += c.template segment<H>(0) * s;
+    if constexpr (R4 > 0) q4 += c.template segment<R4>(O4) * s;
+    if constexpr (R2 > 0) q2 += c.template segment<R2>(O2) * s;
+    if constexpr (R1 > 0) q1 += c.template segment<R1>(O1) * s;
+  }
+  /// this += o
+  void add(const SplitColumn& o) noexcept {
+    if constexpr (H > 0) h += o.h;
+    if constexpr (R4 > 0) q4 += o.q4;
+    if constexpr (R2 > 0) q2 += o.q2;
+    if constexpr (R1 > 0) q1 += o.q1;
+  }
+  double operator()(Eigen::Index i) const noexcept {
+    if (i < O4) return h.coeff(i);
+    if (i < O2) return q4.coeff(i - O4);
+    if (i < O1) return q2.coeff(i - O2);
+    return q1.coeff(i - O1);
+  }
+};
+
+/// Columns of dst that product_into() accumulates together at fixed sizes: enough independent
+/// multiply-add chains to hide their latency (each column is rows / packet-size vector chains)
+/// while all accumulators stay in vector registers (SSE2, 16 registers: 1 column of 15 doubles;
+/// AVX2: 2; AVX-512, 32 registers: 4).
+template <int Rows>
+constexpr int product_block_columns() {
+  constexpr int packet = Eigen::internal::packet_traits<double>::size;
+  constexpr int regs = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS;
+  constexpr int per_column = (Rows + packet - 1) / packet;
+  constexpr int fit = (regs / 2) / (per_column > 0 ? per_column : 1);
+  return fit < 1 ? 1 : (fit > 4 ? 4 : fit);
+}
+
+/// Columns j0 .. j0 + NB - 1 of dst (Mode) a * b: each column of a is loaded once for the NB
+/// accumulators (product_into()).
+template <int NB, Accumulate Mode, class DD, class DA, class DB>
+void product_columns(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
+                     Eigen::Index j0) noexcept {
+  SplitColumn<DA::RowsAtCompileTime> acc[NB];
+  for (int c = 0; c < NB; ++c) {
+    if constexpr (Mode == Accumulate::assign) acc[c].zero();
+    else acc[c].load(dst.col(j0 + c));
+  }
+  for (Eigen::Index k = 0; k < a.cols(); ++k) {
+    for (int c = 0; c < NB; ++c) acc[c].add(a.col(k), Mode == Accumulate::subtract ? -b(k, j0 + c) : b(k, j0 + c));
+  }
+  for (int c = 0; c < NB; ++c) acc[c].store(dst.col(j0 + c));
+}
+
+/// dst = a * b, dst += a * b or dst -= a * b on the hot path.
+/// Why not Eigen's operator*: Eigen sends every product with a dimension >= 8
+/// (EIGEN_CACHEFRIENDLY_PRODUCT_THRESHOLD) whose sizes sum to >= 20 to its blocked GEMM/GEMV
+/// kernels, which pack both operands and loop over run-time sizes even for fixed-size matrices:
+/// at r = 6 (12 x 15 blocks) that took 75,000 instructions per AugmentedKalman step, 52 % of them
+/// in the GEMM micro-kernel and the packing (callgrind); Eigen's lazy (coefficient-based)
+/// product at these odd sizes broadcasts each coefficient of b once per packet of rows, about
+/// 3.4 instructions per multiply-add. Here, at fixed sizes, each column of dst is accumulated
+/// as axpys of whole columns of a (fixed-length vector operations: every coefficient of b is
+/// broadcast once, the column stays in registers). Dynamic sizes run the same axpys in place.
+/// `a` must be stored by columns (not a transposed view); dst must not alias a or b.
+template <Accumulate Mode, class DD, class DA, class DB>
+void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
+  auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
+  if constexpr (DA::ColsAtCompileTime == 0) {  // e.g. Ap of a model without chambers
+    if constexpr (Mode == Accumulate::assign) dst.setZero();
+  } else if constexpr (fixed_size_v<DA> && fixed_size_v<DB> && fixed_size_v<DD>) {
+    static_assert(!(DA::Flags & Eigen::RowMajorBit) || DA::ColsAtCompileTime == 1,
+                  "product_into: the left factor must be column-major");
+    constexpr int nb = product_block_columns<DA::RowsAtCompileTime>();
+    Eigen::Index j = 0;
+    for (; j + nb <= b.cols(); j += nb) product_columns<nb, Mode>(dst, a, b, j);
+    for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
+  } else {
+    // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
+    // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      if constexpr (Mode == Accumulate::assign) dst.col(j).setZero();
+      for (Eigen::Index k = 0; k < a.cols(); ++k)
+        dst.col(j) += a.col(k) * (Mode == Accumulate::subtract ? -b(k, j) : b(k, j));
+    }
+  }
+}
+
+/// Solves K S = B for K in place (K holds B on entry), S = L L^T with L the lower triangle of
+/// `llt` (cholesky_in_place() or an Eigen LLT's matrixLLT()): K = B L^-T L^-1, column by column, each column
+/// accumulated as axpys of whole columns of K (fixed length at fixed sizes; Eigen's
+/// matrix-right-hand-side triangular solve goes through the GEMM blocking, see product_into()).
+/// `inv_diag` receives 1 / L(i, i).
+template <class DK, class DL, class DD>
+void solve_right_llt(Eigen::MatrixBase<DK>& K, const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DD>& inv_diag) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = 1.0 / llt(i, i);
+  // one column: c = (c - sum_k coef(k) K.col(k)) / L(i, i), in a fixed-size accumulator when
+  // the column length is known (dynamic sizes update in place: no allocation in a step)
+  auto column = [&](Eigen::Index i, Eigen::Index k0, Eigen::Index k1, auto coef) {
+    if constexpr (DK::RowsAtCompileTime != Eigen::Dynamic) {
+      SplitColumn<DK::RowsAtCompileTime> acc;
+      acc.load(K.col(i));
+      for (Eigen::Index k = k0; k < k1; ++k) acc.add(K.col(k), -coef(k));
+      acc.store(K.col(i), inv_diag(i));
+    } else {
+      for (Eigen::Index k = k0; k < k1; ++k) K.col(i) += K.col(k) * (-coef(k));
+      K.col(i) *= inv_diag(i);
+    }
+  };
+  // B L^T = K_in  (B = K L): column i of B from the columns before it
+  for (Eigen::Index i = 0; i < n; ++i) column(i, 0, i, [&](Eigen::Index k) { return llt(i, k); });
+  // K L = B: column i of K from the columns after it
+  for (Eigen::Index i = n - 1; i >= 0; --i) column(i, i + 1, n, [&](Eigen::Index k) { return llt(k, i); });
+}
+
+/// In-place Cholesky factorization A = L L^T of a symmetric matrix (lower triangle read, L
+/// written over it; the upper triangle is left alone). False when A is not numerically positive
+/// definite (a pivot <= 0 or NaN). Column by column (left-looking), each column accumulated as
+/// axpys of whole earlier columns in a fixed-size vector, so rows proceed in parallel: Eigen's
+/// LLT at these sizes runs its blocked GEMV for every column (4,400 instructions for a 12 x 12
+/// factor, about 300 multiply-adds), a scalar loop is bound by the latency of its dot products.
+template <class D>
+bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if constexpr (D::RowsAtCompileTime != Eigen::Dynamic) {
+      // rows above j of acc are never stored (they mix L with the untouched upper triangle)
+      SplitColumn<D::RowsAtCompileTime> acc;
+      acc.load(A.col(j));
+      for (Eigen::Index k = 0; k < j; ++k) acc.add(A.col(k), -A(j, k));
+      const double d = acc(j);
+      if (!(d > 0.0)) return false;
+      const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+      A(j, j) = ljj;
+      for (Eigen::Index i = j + 1; i < n; ++i) A(i, j) = acc(i) * inv;
+    } else {
+      const Eigen::Index m = n - j;
+      for (Eigen::Index k = 0; k < j; ++k) A.col(j).tail(m) += A.col(k).tail(m) * (-A(j, k));
+      const double d = A(j, j);
+      if (!(d > 0.0)) return false;
+      const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+      A(j, j) = ljj;
+      A.col(j).tail(m - 1) *= inv;
+    }
+  }
+  return true;
+}
+
+/// w = L^-1 w in place, L the lower triangle of `llt` (whitening of an innovation). Column
+/// oriented: after w(k) is final, its multiple of column k leaves all later entries at once (a
+/// vector operation), so the serial chain is n steps long, not n^2 / 2 dependent multiply-adds;
+/// Eigen's vector triangular solve runs its blocked GEMV at these sizes (see product_into()).
+template <class DL, class DW>
+void forward_substitute(const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DW>& w) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    w(k) /= llt(k, k);
+    w.tail(n - k - 1) -= llt.col(k).tail(n - k - 1) * w(k);
+  }
+}
+
 /// log(2 pi)
 inline constexpr double log_two_pi = 1.8378770664093454835606594728112;
 

@@ -3,8 +3,10 @@
 //   X_{k+1} = [[A1, Af], [0, I]] X_k + [[Ap], [0]] p_k + w_k,  w ~ N(0, blkdiag(Q_z, C_f))
 //   y_k     = Hx X_k + e_k,  Hx = [[H U_1, 0, 0], [0, H U_1, 0]] (velocity block optional)  (3.12)
 //
-// Update: Joseph form (I - K H) P (I - K H)^T + K R K^T, then symmetrized, so P stays symmetric
-// positive definite over long runs (the 10^7-step soak checks it).
+// Update: Joseph form (I - K H) P (I - K H)^T + K R K^T, evaluated as P + N K^T + K N^T with
+// N = K S / 2 - P H^T (S = H P H^T + R): the same matrix for any gain K, so a rounding error in K
+// enters only to second order, and symmetric by construction; P stays symmetric positive
+// definite over long runs (the 10^7-step soak checks it).
 // Fast path (no IMU masked): the measurement is first compressed to its sufficient statistic
 // z_m = (Hc^T R^-1 Hc)^-1 Hc^T R^-1 y of the measured block (Z = [xi'; xi] with rates, xi without),
 // covariance R_c = (Hc^T R^-1 Hc)^-1 (both precomputed). This is the exact same Kalman update
@@ -29,8 +31,10 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "proprio/detail/common.hpp"
 #include "proprio/model.hpp"
@@ -47,6 +51,7 @@ struct AugmentedKalmanOptions {
   int max_consecutive_rejections = 20;    ///< then the update is forced
   bool compute_likelihood = false;        ///< log-likelihood of every innovation (switching bank)
   bool compress_measurement = true;       ///< fast path (exact); false = always the general update
+  bool exploit_pmi_structure = true;      ///< PMI prediction (exact when A1, Af, Ap have it); false = generic F P F^T
 };
 
 namespace detail {
@@ -72,15 +77,78 @@ void build_augmented(const MD& m, Mat<X, X>& F, Mat<X, P>& G) {
   G.block(0, 0, z, m.Ap.cols()) = m.Ap;
 }
 
+/// The compression of the header comment, computed at construction: for y = Hc z + e,
+/// e ~ N(0, R), Hc (ny x nc) of full column rank, z_m = Cc y is the sufficient statistic for z,
+/// with covariance Rc; the part of the innovation statistic outside the range of Hc is
+/// |LwT y|^2 and log det S = log det S_c + logdet_offset. Shared by the Kalman strategies.
+/// Fixed-size temporaries: for fixed sizes the construction needs no heap either (the largest,
+/// ny x ny, live on the stack: 18 KiB each at ny = 48).
+template <int NY, int NC, int NW>
+struct CompressedMeasurement {
+  Mat<NC, NC> Rc;               ///< (Hc^T R^-1 Hc)^-1
+  Mat<NC, NY> Cc;               ///< Rc Hc^T R^-1
+  Mat<NW, NY> LwT;              ///< L_w^T, L_w L_w^T = R^-1 - R^-1 Hc Rc Hc^T R^-1
+  double logdet_offset = 0.0;   ///< log det R - log det Rc
+
+  template <class DH>
+  Status init(const Mat<NY, NY>& R, const Eigen::MatrixBase<DH>& Hc_in) {
+    const Eigen::Index ny = R.rows(), nc = Hc_in.cols();
+    const Mat<NY, NC> Hc = Hc_in;
+    Eigen::LLT<Mat<NY, NY>> rllt(R);
+    if (rllt.info() != Eigen::Success) return Status::invalid_noise;
+    const Mat<NY, NY> Rinv = rllt.solve(Mat<NY, NY>::Identity(ny, ny));
+    const Mat<NY, NC> RinvHc = Rinv * Hc;
+    const Mat<NC, NC> info = Hc.transpose() * RinvHc;
+    Eigen::LLT<Mat<NC, NC>> illt(info);
+    if (illt.info() != Eigen::Success) return Status::numerical_failure;  // H U_1 rank deficient
+    const Mat<NC, NC> Rc0 = illt.solve(Mat<NC, NC>::Identity(nc, nc));
+    Rc = 0.5 * (Rc0 + Rc0.transpose());
+    Cc.noalias() = Rc * RinvHc.transpose();
+    Mat<NY, NY> W = Rinv;
+    W.noalias() -= RinvHc * Cc;
+    const Mat<NY, NY> Ws = 0.5 * (W + W.transpose());
+    Eigen::SelfAdjointEigenSolver<Mat<NY, NY>> es(Ws);
+    const Eigen::Index nw = ny - nc;
+    const Vec<NW> ev = es.eigenvalues().template segment<NW>(nc, nw).cwiseMax(0.0);
+    LwT.noalias() = ev.cwiseSqrt().asDiagonal() * es.eigenvectors().template block<NY, NW>(0, nc, ny, nw).transpose();
+    double logdet_r = 0.0, logdet_info = 0.0;
+    for (Eigen::Index i = 0; i < ny; ++i) logdet_r += 2.0 * std::log(rllt.matrixLLT()(i, i));
+    for (Eigen::Index i = 0; i < nc; ++i) logdet_info += 2.0 * std::log(illt.matrixLLT()(i, i));
+    logdet_offset = logdet_r + logdet_info;
+    return Status::ok;
+  }
+};
+
+/// MATH.md §4: PMI gives A1 = [[A11, A12], [h (I + A11), I + h A12]], Af = [Bf; h Bf],
+/// Ap = [Bp; h Bp] with h = T/2 (xi_{k+1} = xi_k + h (xi'_k + xi'_{k+1}), the trapezoidal
+/// rule). Checked to 1e-12 of the largest entry (the generator and the test models build the
+/// lower blocks by exactly these formulas); any other A1 takes the generic prediction.
+template <class MD>
+bool pmi_structured(const MD& m) {
+  const Eigen::Index r = m.Mr.rows();
+  const double h = 0.5 * m.dt;
+  const auto A11 = m.A1.topLeftCorner(r, r), A12 = m.A1.topRightCorner(r, r);
+  const double tol = 1e-12 * std::max({1.0, m.A1.cwiseAbs().maxCoeff(), m.Af.size() ? m.Af.cwiseAbs().maxCoeff() : 0.0,
+                                       m.Ap.size() ? m.Ap.cwiseAbs().maxCoeff() : 0.0});
+  auto close = [tol](const auto& a, const auto& b) { return a.size() == 0 || (a - b).cwiseAbs().maxCoeff() <= tol; };
+  using MR = std::decay_t<decltype(m.Mr)>;  // fixed-size models: no heap at construction either
+  const MR I = MR::Identity(r, r);
+  return close(m.A1.bottomLeftCorner(r, r), h * (I + A11)) && close(m.A1.bottomRightCorner(r, r), I + h * A12) &&
+         close(m.Af.bottomRows(r), h * m.Af.topRows(r)) && close(m.Ap.bottomRows(r), h * m.Ap.topRows(r));
+}
+
+/// Size of the compressed measurement: [xi'; xi] (2r) with rates (ny = 2 nd), xi (r) without.
+template <int R, int ND, int NY>
+inline constexpr int compressed_rows =
+    (NY == Eigen::Dynamic || ND == Eigen::Dynamic || R == Eigen::Dynamic) ? Eigen::Dynamic : (NY == 2 * ND ? 2 * R : R);
+
 template <int R, int Q, int P, int ND, int NY, int NO>
 class AugmentedKalmanCore {
  public:
   static constexpr int Z = times(2, R);
   static constexpr int X = plus(Z, Q);
   // compressed measurement: [xi'; xi] with rates, xi alone without
-  static constexpr int NC = (NY == Eigen::Dynamic || ND == Eigen::Dynamic || R == Eigen::Dynamic)
-                                ? Eigen::Dynamic
-                                : (NY == 2 * ND ? 2 * R : R);
+  static constexpr int NC = compressed_rows<R, ND, NY>;
   static constexpr int NW = NC == Eigen::Dynamic ? Eigen::Dynamic : NY - NC;
   static constexpr int NT = NY == Eigen::Dynamic ? Eigen::Dynamic : NY + 1;
   using ModelT = ModelData<R, Q, P, NO>;
@@ -108,43 +176,30 @@ class AugmentedKalmanCore {
     c0_ = lay_.rates ? 0 : r_;
     A1_ = m.A1; Af_ = m.Af; Ap_ = m.Ap; U1_out_ = m.U1_out;
     Qz_ = n.Qz(); Cf_ = n.Cf(); R_ = n.R();
+    pmi_ = o.exploit_pmi_structure && pmi_structured(m);
+    if (pmi_) {
+      h_ = 0.5 * m.dt;
+      C_.resize(r_, x_);
+      C_ << m.A1.template topRows<R>(r_), m.Af.template topRows<R>(r_);
+      Bp_ = m.Ap.template topRows<R>(r_);
+    }
     build_hz(s.HU1, lay_, Hz_);
 
     // Compression of the full measurement to its sufficient statistic (see header comment).
-    // Fixed-size temporaries: for fixed sizes the construction needs no heap either (the
-    // largest, ny x ny, live on the stack: 18 KiB each at ny = 48).
-    Eigen::LLT<Mat<NY, NY>> rllt(R_);
-    if (rllt.info() != Eigen::Success) return status_ = Status::invalid_noise;
-    const Mat<NY, NY> Rinv = rllt.solve(Mat<NY, NY>::Identity(ny_, ny_));
-    const Mat<NY, NC> Hc = Hz_.template block<NY, NC>(0, c0_, ny_, nc_);
-    const Mat<NY, NC> RinvHc = Rinv * Hc;
-    const Mat<NC, NC> info = Hc.transpose() * RinvHc;
-    Eigen::LLT<Mat<NC, NC>> illt(info);
-    if (illt.info() != Eigen::Success) return status_ = Status::numerical_failure;  // H U_1 rank deficient
-    const Mat<NC, NC> Rc = illt.solve(Mat<NC, NC>::Identity(nc_, nc_));
-    Rc_ = 0.5 * (Rc + Rc.transpose());
-    Cc_.noalias() = Rc_ * RinvHc.transpose();
-    Mat<NY, NY> W = Rinv;
-    W.noalias() -= RinvHc * Cc_;
-    const Mat<NY, NY> Ws = 0.5 * (W + W.transpose());
-    Eigen::SelfAdjointEigenSolver<Mat<NY, NY>> es(Ws);
+    CompressedMeasurement<NY, NC, NW> cm;
+    if (Status st = cm.init(R_, Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok) return status_ = st;
+    Rc_ = cm.Rc; Cc_ = cm.Cc; LwT_ = cm.LwT; logdet_offset_ = cm.logdet_offset;
     const Eigen::Index nw = ny_ - nc_;
-    const Vec<NW> ev = es.eigenvalues().template segment<NW>(nc_, nw).cwiseMax(0.0);
-    LwT_.noalias() = ev.cwiseSqrt().asDiagonal() * es.eigenvectors().template block<NY, NW>(0, nc_, ny_, nw).transpose();
-    double logdet_r = 0.0, logdet_info = 0.0;
-    for (Eigen::Index i = 0; i < ny_; ++i) logdet_r += 2.0 * std::log(rllt.matrixLLT()(i, i));
-    for (Eigen::Index i = 0; i < nc_; ++i) logdet_info += 2.0 * std::log(illt.matrixLLT()(i, i));
-    logdet_offset_ = logdet_r + logdet_info;
 
     gate_.resize(ny_ + 1);
     for (int d = 0; d <= ny_; ++d) gate_(d) = chi_square_quantile(d, o.gate_probability);
 
     // Workspaces sized once, so that the dynamic-size path never allocates in a step.
-    Xp_.resize(x_); Pp_.resize(x_, x_); T1_.resize(z_, z_); T2_.resize(z_, q_); tz_.resize(z_);
-    zm_.resize(nc_); nuc_.resize(nc_); wc_.resize(nc_); Sc_.resize(nc_, nc_); if constexpr (NC == Eigen::Dynamic) lltc_ = Eigen::LLT<Mat<NC, NC>>(nc_);
-    KTc_.resize(nc_, x_); M1_.resize(x_, x_); Wc_.resize(x_, nc_); Pn_.resize(x_, x_); res_.resize(nw);
+    Xp_.resize(x_); Pp_.resize(x_, x_); FP_.resize(x_, x_); Y_.resize(r_, x_); Yc_.resize(x_, r_); tv_.resize(r_); T1_.resize(z_, z_); T2_.resize(z_, q_); tz_.resize(z_);
+    zm_.resize(nc_); nuc_.resize(nc_); wc_.resize(nc_); Sc_.resize(nc_, nc_); Lc_.resize(nc_, nc_);
+    Kc_.resize(x_, nc_); dc_.resize(nc_); Wc_.resize(x_, nc_); Pn_.resize(x_, x_); res_.resize(nw);
     Hm_.resize(ny_, z_); Rm_.resize(ny_, ny_); nu_.resize(ny_); w_.resize(ny_); PHt_.resize(x_, ny_);
-    S_.resize(ny_, ny_); if constexpr (NY == Eigen::Dynamic) llt_ = Eigen::LLT<Mat<NY, NY>>(ny_); KT_.resize(ny_, x_); W_.resize(x_, ny_);
+    S_.resize(ny_, ny_); L_.resize(ny_, ny_); K_.resize(x_, ny_); d_.resize(ny_); W_.resize(x_, ny_);
     out_.resize(U1_out_.rows());
     reset();
     return status_ = Status::ok;
@@ -172,7 +227,7 @@ class AugmentedKalmanCore {
     Status st;
     if (active == 0) {
       X_ = Xp_;
-      P_ = Pp_;
+      P_ = 0.5 * (Pp_ + Pp_.transpose());
       st = Status::predict_only;
     } else if (!mask.any() && opt_.compress_measurement) {
       st = update_compressed(y);
@@ -205,6 +260,8 @@ class AugmentedKalmanCore {
   double last_log_likelihood() const noexcept { return loglik_; }
   Status status() const noexcept { return status_; }
   int r() const noexcept { return r_; }
+  /// The prediction uses the PMI structure of A1, Af, Ap (predict_pmi(); found at construction).
+  bool pmi_prediction() const noexcept { return pmi_; }
   /// Switching bank: compute the innovation log-likelihood (or projection residual) every step.
   void enable_likelihood(bool on) noexcept { opt_.compute_likelihood = on; }
 
@@ -231,27 +288,56 @@ class AugmentedKalmanCore {
  private:
   template <class DP>
   void predict(const Eigen::MatrixBase<DP>& pr) noexcept {
+    if (pmi_) {
+      predict_pmi(pr);
+      return;
+    }
     // X^- = F X + G p, F = [[A1, Af], [0, I]] used blockwise (no product with the identity).
-    tz_.noalias() = A1_ * X_.template segment<Z>(0, z_);
-    tz_.noalias() += Af_ * X_.template segment<Q>(z_, q_);
-    if (p_ > 0) tz_.noalias() += Ap_ * pr;
+    product_into<Accumulate::assign>(tz_, A1_, X_.template segment<Z>(0, z_));
+    product_into<Accumulate::add>(tz_, Af_, X_.template segment<Q>(z_, q_));
+    if (p_ > 0) product_into<Accumulate::add>(tz_, Ap_, pr);
     Xp_.template segment<Z>(0, z_) = tz_;
     Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
     // P^- = F P F^T + blkdiag(Qz, Cf), blockwise.
     const auto Pzz = P_.template block<Z, Z>(0, 0, z_, z_);
     const auto Pzf = P_.template block<Z, Q>(0, z_, z_, q_);
     const auto Pff = P_.template block<Q, Q>(z_, z_, q_, q_);
-    T1_.noalias() = A1_ * Pzz;
-    T1_.noalias() += Af_ * Pzf.transpose();
-    T2_.noalias() = A1_ * Pzf;
-    T2_.noalias() += Af_ * Pff;
+    product_into<Accumulate::assign>(T1_, A1_, Pzz);
+    product_into<Accumulate::add>(T1_, Af_, Pzf.transpose());
+    product_into<Accumulate::assign>(T2_, A1_, Pzf);
+    product_into<Accumulate::add>(T2_, Af_, Pff);
     auto Ppzz = Pp_.template block<Z, Z>(0, 0, z_, z_);
-    Ppzz.noalias() = T1_ * A1_.transpose();
-    Ppzz.noalias() += T2_ * Af_.transpose();
+    product_into<Accumulate::assign>(Ppzz, T1_, A1_.transpose());
+    product_into<Accumulate::add>(Ppzz, T2_, Af_.transpose());
     Ppzz += Qz_;
     Pp_.template block<Z, Q>(0, z_, z_, q_) = T2_;
     Pp_.template block<Q, Z>(z_, 0, q_, z_) = T2_.transpose();
     Pp_.template block<Q, Q>(z_, z_, q_, q_) = Pff + Cf_;
+  }
+
+  /// The prediction with the PMI structure (pmi_structured()): with C = [A11, A12, Bf] (the
+  /// velocity row of F), F = D + J C, D = [[0, 0, 0], [h I, I, 0], [0, 0, I]], J = [I; h I; 0], so
+  /// F P F^T = (F P) D^T + ((F P) C^T) J^T with F P = [C P; P_xi + h (P_xi' + C P); P_f]:
+  /// two r-by-x-by-x products (2 r x^2 multiply-adds) instead of the 2 (2r)^2 x of the blockwise
+  /// generic form (r = 6, q = 3: 2,700 against 4,860).
+  template <class DP>
+  void predict_pmi(const Eigen::MatrixBase<DP>& pr) noexcept {
+    const auto v = X_.template segment<R>(0, r_);
+    product_into<Accumulate::assign>(tv_, C_, X_);
+    if (p_ > 0) product_into<Accumulate::add>(tv_, Bp_, pr);
+    Xp_.template segment<R>(r_, r_) = X_.template segment<R>(r_, r_) + h_ * (v + tv_);
+    Xp_.template segment<R>(0, r_) = tv_;
+    Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
+    product_into<Accumulate::assign>(Y_, C_, P_);  // C P
+    FP_.template middleRows<R>(0, r_) = Y_;
+    FP_.template middleRows<R>(r_, r_) = P_.template middleRows<R>(r_, r_) + h_ * (P_.template middleRows<R>(0, r_) + Y_);
+    FP_.template middleRows<Q>(z_, q_) = P_.template middleRows<Q>(z_, q_);
+    product_into<Accumulate::assign>(Yc_, FP_, C_.transpose());  // (F P) C^T
+    Pp_.template middleCols<R>(0, r_) = Yc_;
+    Pp_.template middleCols<R>(r_, r_) = FP_.template middleCols<R>(r_, r_) + h_ * (FP_.template middleCols<R>(0, r_) + Yc_);
+    Pp_.template middleCols<Q>(z_, q_) = FP_.template middleCols<Q>(z_, q_);
+    Pp_.template block<Z, Z>(0, 0, z_, z_) += Qz_;
+    Pp_.template block<Q, Q>(z_, z_, q_, q_) += Cf_;
   }
 
   bool gate_enabled() const noexcept { return opt_.gate_probability < 1.0; }
@@ -283,46 +369,48 @@ class AugmentedKalmanCore {
 
   template <class DY>
   Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
-    zm_.noalias() = Cc_ * y;
+    product_into<Accumulate::assign>(zm_, Cc_, y);
     nuc_ = zm_ - Xp_.template segment<NC>(c0_, nc_);
     Sc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
-    lltc_.compute(Sc_);
-    if (lltc_.info() != Eigen::Success) return Status::numerical_failure;
+    Lc_ = Sc_;
+    if (!cholesky_in_place(Lc_)) return Status::numerical_failure;
     if (gate_enabled() || opt_.compute_likelihood) {
       wc_ = nuc_;
-      lltc_.matrixL().solveInPlace(wc_);
-      res_.noalias() = LwT_ * y;
+      forward_substitute(Lc_, wc_);
+      product_into<Accumulate::assign>(res_, LwT_, y);
       nis_ = wc_.squaredNorm() + res_.squaredNorm();
       if (opt_.compute_likelihood) {
         double logdet = logdet_offset_;
-        for (int i = 0; i < nc_; ++i) logdet += 2.0 * std::log(lltc_.matrixLLT()(i, i));
+        for (int i = 0; i < nc_; ++i) logdet += 2.0 * std::log(Lc_(i, i));
         loglik_ = -0.5 * (nis_ + logdet + ny_ * log_two_pi);
       }
       if (gate(ny_)) {
         X_ = Xp_;
-        P_ = Pp_;
+        P_ = 0.5 * (Pp_ + Pp_.transpose());
         return Status::outlier_rejected;
       }
       if (inflate_if_forced(wc_.squaredNorm() / nc_)) {
         Sc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
-        lltc_.compute(Sc_);
-        if (lltc_.info() != Eigen::Success) return Status::numerical_failure;
+        Lc_ = Sc_;
+        if (!cholesky_in_place(Lc_)) return Status::numerical_failure;
       }
     }
-    // K^T = S_c^-1 (P^- Hc^T)^T, Hc selecting rows c0..c0+nc of X.
-    KTc_ = Pp_.template block<NC, X>(c0_, 0, nc_, x_);
-    lltc_.solveInPlace(KTc_);
+    // K = G S_c^-1, G = P^- Hc^T (Hc selects the entries c0..c0+nc of X, so G is a block of P^-).
+    const auto G = Pp_.template block<X, NC>(0, c0_, x_, nc_);
+    Kc_ = G;
+    solve_right_llt(Kc_, Lc_, dc_);
     X_ = Xp_;
-    X_.noalias() += KTc_.transpose() * nuc_;
-    // Joseph form: (I - K Hc) P (I - K Hc)^T + K R_c K^T = M1 + (K R_c - M1 Hc^T) K^T,
-    // M1 = (I - K Hc) P^-.
-    M1_ = Pp_;
-    M1_.noalias() -= KTc_.transpose() * Pp_.template block<NC, X>(c0_, 0, nc_, x_);
-    Wc_.noalias() = KTc_.transpose() * Rc_;
-    Wc_ -= M1_.template block<X, NC>(0, c0_, x_, nc_);
-    Pn_ = M1_;
-    Pn_.noalias() += Wc_ * KTc_;
-    P_ = 0.5 * (Pn_ + Pn_.transpose());
+    product_into<Accumulate::add>(X_, Kc_, nuc_);
+    // Joseph form (I - K Hc) P (I - K Hc)^T + K R_c K^T, expanded (S_c = Hc P Hc^T + R_c):
+    //   P - K G^T - G K^T + K S_c K^T = P + N K^T + K N^T,  N = K S_c / 2 - G,
+    // an identity for any K, so a rounding error dK in the gain enters only as dK S_c dK^T (the
+    // point of the Joseph form); one x-by-nc-by-x product, and symmetric by construction.
+    Wc_ = -G;
+    product_into<Accumulate::add>(Wc_, Kc_, 0.5 * Sc_);
+    product_into<Accumulate::assign>(Pn_, Wc_, Kc_.transpose());
+    // (P^- itself is symmetric only to rounding: its symmetric part, so that P stays exactly
+    // symmetric and no asymmetry accumulates over the steps)
+    P_ = 0.5 * (Pp_ + Pp_.transpose()) + Pn_ + Pn_.transpose();
     return Status::ok;
   }
 
@@ -342,45 +430,43 @@ class AugmentedKalmanCore {
         nu_.template segment<6>(row).setZero();
       }
     }
-    nu_.noalias() -= Hm_ * Xp_.template segment<Z>(0, z_);
-    PHt_.noalias() = Pp_.template leftCols<Z>(z_) * Hm_.transpose();
+    product_into<Accumulate::subtract>(nu_, Hm_, Xp_.template segment<Z>(0, z_));
+    product_into<Accumulate::assign>(PHt_, Pp_.template leftCols<Z>(z_), Hm_.transpose());
     S_ = Rm_;
-    S_.noalias() += Hm_ * PHt_.template topRows<Z>(z_);
-    llt_.compute(S_);
-    if (llt_.info() != Eigen::Success) return Status::numerical_failure;
+    product_into<Accumulate::add>(S_, Hm_, PHt_.template topRows<Z>(z_));
+    L_ = S_;
+    if (!cholesky_in_place(L_)) return Status::numerical_failure;
     if (gate_enabled() || opt_.compute_likelihood) {
       w_ = nu_;
-      llt_.matrixL().solveInPlace(w_);
+      forward_substitute(L_, w_);
       nis_ = w_.squaredNorm();
       if (opt_.compute_likelihood) {
         double logdet = 0.0;
-        for (int i = 0; i < ny_; ++i) logdet += 2.0 * std::log(llt_.matrixLLT()(i, i));
+        for (int i = 0; i < ny_; ++i) logdet += 2.0 * std::log(L_(i, i));
         loglik_ = -0.5 * (nis_ + logdet + active * log_two_pi);
       }
       if (gate(active)) {
         X_ = Xp_;
-        P_ = Pp_;
+        P_ = 0.5 * (Pp_ + Pp_.transpose());
         return Status::outlier_rejected;
       }
       if (inflate_if_forced(nis_ / active)) {
-        PHt_.noalias() = Pp_.template leftCols<Z>(z_) * Hm_.transpose();
+        product_into<Accumulate::assign>(PHt_, Pp_.template leftCols<Z>(z_), Hm_.transpose());
         S_ = Rm_;
-        S_.noalias() += Hm_ * PHt_.template topRows<Z>(z_);
-        llt_.compute(S_);
-        if (llt_.info() != Eigen::Success) return Status::numerical_failure;
+        product_into<Accumulate::add>(S_, Hm_, PHt_.template topRows<Z>(z_));
+        L_ = S_;
+        if (!cholesky_in_place(L_)) return Status::numerical_failure;
       }
     }
-    KT_ = PHt_.transpose();
-    llt_.solveInPlace(KT_);
+    // K = G S^-1 with G = P^- Hm^T; Joseph form expanded as in update_compressed.
+    K_ = PHt_;
+    solve_right_llt(K_, L_, d_);
     X_ = Xp_;
-    X_.noalias() += KT_.transpose() * nu_;
-    M1_ = Pp_;
-    M1_.noalias() -= KT_.transpose() * PHt_.transpose();
-    W_.noalias() = KT_.transpose() * Rm_;
-    W_.noalias() -= M1_.template leftCols<Z>(z_) * Hm_.transpose();
-    Pn_ = M1_;
-    Pn_.noalias() += W_ * KT_;
-    P_ = 0.5 * (Pn_ + Pn_.transpose());
+    product_into<Accumulate::add>(X_, K_, nu_);
+    W_ = -PHt_;
+    product_into<Accumulate::add>(W_, K_, 0.5 * S_);
+    product_into<Accumulate::assign>(Pn_, W_, K_.transpose());
+    P_ = 0.5 * (Pp_ + Pp_.transpose()) + Pn_ + Pn_.transpose();
     return Status::ok;
   }
 
@@ -395,6 +481,10 @@ class AugmentedKalmanCore {
   Mat<Z, Z> Qz_;
   Mat<Q, Q> Cf_;
   Mat<NY, NY> R_;
+  bool pmi_ = false;          // predict_pmi() (A1, Af, Ap have the PMI structure)
+  double h_ = 0.0;            // T / 2
+  Mat<R, X> C_;               // [A11, A12, Bf]: the velocity row of F
+  Mat<R, P> Bp_;
   Mat<NY, Z> Hz_;
   Mat<NC, NC> Rc_;
   Mat<NC, NY> Cc_;
@@ -410,22 +500,25 @@ class AugmentedKalmanCore {
   double nis_ = 0.0, loglik_ = 0.0;
   // workspaces
   Vec<X> Xp_;
-  Mat<X, X> Pp_, M1_, Pn_;
+  Mat<X, X> Pp_, Pn_, FP_;
+  Mat<R, X> Y_;
+  Mat<X, R> Yc_;
+  Vec<R> tv_;
   Mat<Z, Z> T1_;
   Mat<Z, Q> T2_;
   Vec<Z> tz_;
   Vec<NC> zm_, nuc_, wc_;
   Mat<NC, NC> Sc_;
-  Eigen::LLT<Mat<NC, NC>> lltc_;
-  Mat<NC, X> KTc_;
-  Mat<X, NC> Wc_;
+  Mat<NC, NC> Lc_;  // Cholesky factor of Sc_ (lower triangle)
+  Mat<X, NC> Kc_, Wc_;
+  Vec<NC> dc_;
   Vec<NW> res_;
   Mat<NY, Z> Hm_;
   Mat<NY, NY> Rm_, S_;
   Vec<NY> nu_, w_;
-  Mat<X, NY> PHt_, W_;
-  Eigen::LLT<Mat<NY, NY>> llt_;
-  Mat<NY, X> KT_;
+  Mat<X, NY> PHt_, W_, K_;
+  Vec<NY> d_;
+  Mat<NY, NY> L_;   // Cholesky factor of S_ (lower triangle)
   Vec<times(3, NO)> out_;
 };
 

@@ -5,6 +5,12 @@
 // convergence; Chu, Fan, Lin 2005) on X = F X (I + G X)^-1 F^T + Q_w with G = H^T R^-1 H, then
 // validated by the residual of the DARE itself (status not_converged when it does not settle).
 // A step is then X^- = F X + G_p p, X = X^- + K (y - H X^-): no covariance work at all.
+// Fast path (no IMU masked): the measurement compression of augmented_kalman.hpp, K y = K_c z_m
+// with z_m = C_c y and K_c = P^- Hc^T (Hc P^- Hc^T + R_c)^-1, the same gain on the 2r-row
+// sufficient statistic; the innovation statistic nu_c^T S_c^-1 nu_c + |L_w^T y|^2 is exact too.
+// At r = 6, two IMUs that is ~850 instead of ~1,400 multiply-adds per step (the DARE is the same).
+// Gate: a persistent change (max_consecutive_rejections in a row) opens it until a sample
+// passes again (see gate()).
 // Masked IMUs: their innovation rows are zeroed (the full-set gain is then not optimal for the
 // subset, but stays stable in practice; use AugmentedKalman when IMUs drop out often).
 #pragma once
@@ -32,6 +38,7 @@ struct SteadyStateKalmanOptions {
   double tolerance = 1e-12;              ///< relative change of the SDA iterate to stop
   double residual_tolerance = 1e-8;      ///< accepted relative DARE residual
   bool compute_likelihood = false;       ///< log-likelihood of every innovation (switching bank)
+  bool compress_measurement = true;      ///< fast path (exact, no IMU masked); false = the full gain
 };
 
 /// Result of the DARE solve (dynamic sizes: construction time only).
@@ -99,6 +106,8 @@ class SteadyStateKalmanCore {
   static constexpr int Z = times(2, R);
   static constexpr int X = plus(Z, Q);
   static constexpr int NT = NY == Eigen::Dynamic ? Eigen::Dynamic : NY + 1;
+  static constexpr int NC = compressed_rows<R, ND, NY>;
+  static constexpr int NW = NC == Eigen::Dynamic ? Eigen::Dynamic : NY - NC;
   using ModelT = ModelData<R, Q, P, NO>;
   using SensorsT = SensorData<R, ND>;
   using NoiseT = Noise<NY, Z, Q>;
@@ -137,7 +146,20 @@ class SteadyStateKalmanCore {
     for (int i = 0; i < ny_; ++i) logdetS_ += 2.0 * std::log(L(i, i));
     gate_.resize(ny_ + 1);
     for (int d = 0; d <= ny_; ++d) gate_(d) = chi_square_quantile(d, o.gate_probability);
+    // Compressed gain (header comment): the DARE solution and its full gain K are unchanged.
+    nc_ = lay_.rates ? z_ : r_;
+    c0_ = lay_.rates ? 0 : r_;
+    CompressedMeasurement<NY, NC, NW> cm;
+    if (Status st = cm.init(Mat<NY, NY>(n.R()), Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok)
+      return status_ = st;
+    Cc_ = cm.Cc; LwT_ = cm.LwT;
+    const Eigen::MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + Eigen::MatrixXd(cm.Rc);
+    Eigen::LLT<Eigen::MatrixXd> cllt(Sc);
+    if (cllt.info() != Eigen::Success) return status_ = Status::numerical_failure;
+    Kc_ = cllt.solve(dare_.P_prior.middleCols(c0_, nc_).transpose()).transpose();
+    Lc_ = cllt.matrixL();
     Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
+    zm_.resize(nc_); nuc_.resize(nc_); wc_.resize(nc_); res_.resize(ny_ - nc_);
     reset();
     return status_ = Status::ok;
   }
@@ -145,6 +167,7 @@ class SteadyStateKalmanCore {
   void reset() noexcept {
     X_.setZero(x_);
     rejections_ = consecutive_ = steps_ = 0;
+    reacquiring_ = false;
     nis_ = loglik_ = 0.0;
   }
 
@@ -155,9 +178,9 @@ class SteadyStateKalmanCore {
     mask = clamp_mask(mask, lay_.imus);
     if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
     // X^- = F X + G_p p (blockwise, F = [[A1, Af], [0, I]])
-    tz_.noalias() = A1_ * X_.template segment<Z>(0, z_);
-    tz_.noalias() += Af_ * X_.template segment<Q>(z_, q_);
-    if (p_ > 0) tz_.noalias() += Ap_ * pr;
+    product_into<Accumulate::assign>(tz_, A1_, X_.template segment<Z>(0, z_));
+    product_into<Accumulate::add>(tz_, Af_, X_.template segment<Q>(z_, q_));
+    if (p_ > 0) product_into<Accumulate::add>(tz_, Ap_, pr);
     Xp_.template segment<Z>(0, z_) = tz_;
     Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
     ++steps_;
@@ -166,8 +189,9 @@ class SteadyStateKalmanCore {
       X_ = Xp_;
       return Status::predict_only;
     }
+    if (!mask.any() && opt_.compress_measurement) return update_compressed(y);
     nu_ = y;
-    nu_.noalias() -= Hz_ * tz_;
+    product_into<Accumulate::subtract>(nu_, Hz_, tz_);
     if (mask.any()) {
       for (int i = 0; i < lay_.imus; ++i) {
         if (!mask.is_missing(i)) continue;
@@ -175,21 +199,12 @@ class SteadyStateKalmanCore {
         if (lay_.rates) nu_.template segment<6>(lay_.velocity_row(i)).setZero();
       }
     }
-    if (opt_.gate_probability < 1.0 || opt_.compute_likelihood) {
-      w_.noalias() = Linv_ * nu_;
-      nis_ = w_.squaredNorm();
-      loglik_ = -0.5 * (nis_ + logdetS_ + ny_ * log_two_pi);
-      if (opt_.gate_probability < 1.0 && nis_ > gate_(mask.any() ? active : ny_)) {
-        ++rejections_;
-        if (++consecutive_ <= opt_.max_consecutive_rejections) {
-          X_ = Xp_;
-          return Status::outlier_rejected;
-        }
-      }
-      consecutive_ = 0;
+    if (gate_or_likelihood()) {
+      product_into<Accumulate::assign>(w_, Linv_, nu_);
+      if (gate(w_.squaredNorm(), mask.any() ? active : ny_)) return Status::outlier_rejected;
     }
     X_ = Xp_;
-    X_.noalias() += K_ * nu_;
+    product_into<Accumulate::add>(X_, K_, nu_);
     return mask.any() ? Status::masked : Status::ok;
   }
 
@@ -222,9 +237,53 @@ class SteadyStateKalmanCore {
     X_.template segment<R>(0, r_).noalias() = T * src.xi_dot();
     X_.template segment<R>(r_, r_).noalias() = T * src.xi();
     consecutive_ = 0;
+    reacquiring_ = false;
   }
 
  private:
+  bool gate_or_likelihood() const noexcept { return opt_.gate_probability < 1.0 || opt_.compute_likelihood; }
+
+  /// Records the innovation statistic; true when the sample is rejected (state = prediction).
+  /// After max_consecutive_rejections in a row the change is taken as real (a new contact, a
+  /// jump of the state) and every sample is taken until one passes the gate again
+  /// (re-acquisition). A single forced update is not enough with a constant gain: measured on the
+  /// benchmark data (r = 6, two IMUs, a jump of the state), one update per 21 samples moved the
+  /// force 50x too far, the next 20 samples were rejected again and the estimate grew
+  /// geometrically (|f| ~ 1e10 after 150 samples), while updating every sample is the stable
+  /// steady-state filter ((I - K H) F has spectral radius < 1).
+  bool gate(double nis, int dof) noexcept {
+    nis_ = nis;
+    loglik_ = -0.5 * (nis_ + logdetS_ + ny_ * log_two_pi);
+    if (opt_.gate_probability < 1.0 && nis_ > gate_(dof)) {
+      if (reacquiring_) return false;
+      ++rejections_;
+      if (++consecutive_ <= opt_.max_consecutive_rejections) {
+        X_ = Xp_;
+        return true;
+      }
+      reacquiring_ = true;
+    } else {
+      reacquiring_ = false;
+    }
+    consecutive_ = 0;
+    return false;
+  }
+
+  template <class DY>
+  Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
+    product_into<Accumulate::assign>(zm_, Cc_, y);
+    nuc_ = zm_ - Xp_.template segment<NC>(c0_, nc_);
+    if (gate_or_likelihood()) {
+      product_into<Accumulate::assign>(res_, LwT_, y);
+      wc_ = nuc_;
+      forward_substitute(Lc_, wc_);
+      if (gate(wc_.squaredNorm() + res_.squaredNorm(), ny_)) return Status::outlier_rejected;
+    }
+    X_ = Xp_;
+    product_into<Accumulate::add>(X_, Kc_, nuc_);
+    return Status::ok;
+  }
+
   Status status_ = Status::not_initialized;
   Options opt_{};
   MeasurementLayout lay_{};
@@ -237,6 +296,13 @@ class SteadyStateKalmanCore {
   Mat<X, NY> K_;
   Mat<X, X> P_;
   Mat<NY, NY> Linv_;
+  int nc_ = 0, c0_ = 0;
+  Mat<NC, NY> Cc_;
+  Mat<NW, NY> LwT_;
+  Mat<X, NC> Kc_;
+  Mat<NC, NC> Lc_;
+  Vec<NC> zm_, nuc_, wc_;
+  Vec<NW> res_;
   double logdetS_ = 0.0;
   Vec<NT> gate_;
   DareSolution dare_;
@@ -246,6 +312,7 @@ class SteadyStateKalmanCore {
   Vec<times(3, NO)> out_;
   std::uint64_t rejections_ = 0, steps_ = 0;
   int consecutive_ = 0;
+  bool reacquiring_ = false;  // taking every sample after a persistent change (gate())
   double nis_ = 0.0, loglik_ = 0.0;
 };
 
