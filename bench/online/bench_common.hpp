@@ -98,13 +98,20 @@ void timed_loop(benchmark::State& state, int samples, Step&& step) {
 /// Pre-generated noisy samples of a synthetic reduced model (MATH.md §4), dynamic sizes: one
 /// instantiation for every (r, m), which keeps the build time of these programs down. Same
 /// recursion and noise as proprio_test::ReducedTruth: Z+ = A1 Z + Af f + Ap p, y = Hx Z + e.
+/// Force components of a grid point: 3 (one contact group), except at r = 2, where only
+/// rank(Brf) <= r = 2 force directions reach the modes (MATH.md §7): with q = 3 one direction is
+/// unobservable, the augmented pair is not detectable, its random-walk covariance grows without
+/// bound and the DARE has no solution (the steady-state filter reported not_converged there:
+/// |P| grew to 1e7 over the 100 doubling iterations, measured).
+constexpr int bench_q(int r) { return r < 3 ? r : 3; }
+
 struct Problem {
   static constexpr int n = 1024;
-  static constexpr int q = 3;
+  int q = 3;
   proprio::DynamicModel model;
   proprio::DynamicSensors sensors;
   std::vector<Eigen::VectorXd> y, p;
-  Problem(int r, int m, int chambers, bool rates, unsigned seed = 1) {
+  Problem(int r, int m, int chambers, bool rates, unsigned seed = 1) : q(bench_q(r)) {
     model = proprio_test::synthetic_model(r, q, chambers, 1, seed);
     sensors.HU1 = proprio_test::synthetic_hu1(m, r, 7);
     sensors.imus = m;
@@ -148,12 +155,12 @@ inline constexpr bool with_rates = !std::is_same_v<Strategy, proprio::strategies
 template <class Strategy>
 inline constexpr int chambers = Strategy::supports_actuation ? 2 : 0;
 
-/// Fixed-size estimator over Synthetic<R, 3, P> (the same numbers as Problem(R, M, P, rates)).
+/// Fixed-size estimator over Synthetic<R, bench_q(R), P> (the same numbers as Problem(R, M, P, rates)).
 template <class Strategy, int R, int M, unsigned Seed = 1>
 using FixedEstimator = proprio::Estimator<
-    proprio_test::Synthetic<R, 3, chambers<Strategy>, 1, Seed>,
-    proprio_test::SyntheticImus<proprio_test::Synthetic<R, 3, chambers<Strategy>, 1, Seed>, M, with_rates<Strategy>>,
-    proprio::Noise<(with_rates<Strategy> ? 12 : 6) * M, 2 * R, 3>, Strategy>;
+    proprio_test::Synthetic<R, bench_q(R), chambers<Strategy>, 1, Seed>,
+    proprio_test::SyntheticImus<proprio_test::Synthetic<R, bench_q(R), chambers<Strategy>, 1, Seed>, M, with_rates<Strategy>>,
+    proprio::Noise<(with_rates<Strategy> ? 12 : 6) * M, 2 * R, bench_q(R)>, Strategy>;
 
 /// Times a fixed-size estimator on the problem's samples.
 template <class E>
