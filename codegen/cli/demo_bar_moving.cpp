@@ -17,7 +17,7 @@ template <std::size_t I>
 BankEstimator<CaseModel<I>, CaseSensors<I>> bank_member() {
   StaticLeastSquaresOptions o;
   o.lambda = CaseSensors<I>::lambda;
-  o.compute_likelihood = true;  // projection residual: the identification score (switching.hpp)
+  o.compute_likelihood = true;  // the quasi-static likelihood ratio: the identification score
   return BankEstimator<CaseModel<I>, CaseSensors<I>>(default_noise<CaseModel<I>, CaseSensors<I>>(), o);
 }
 
