@@ -76,10 +76,13 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   std::vector<Eigen::Vector3d> tip_true;
   std::map<long, Eigen::VectorXd> x_kept;
   Pressures p_measured = Pressures::Zero();
-  // Measurement consistency: the IMU path's error against the plates' true relative
-  // displacements and rates (strain included), in units of the generator's assumed noise.
+  // Measurement consistency: the IMU path's error against H x of the true state (H the
+  // generator's measurement matrix, the rigid part of each plate's motion, MATH.md §6), in units
+  // of the generator's assumed noise: what R claims to describe.
   const MeasurementLayout layout{Sensors::imus, Sensors::rates};
   const Eigen::VectorXd r_assumed = Sensors::default_R_diagonal();
+  const codegen::SparseMatrix H = codegen::imu_measurement_matrix(run.model, imu.plates());
+  const int nd = 6 * Sensors::imus;
   double e2_displacement = 0.0, e2_velocity = 0.0;
   long e_samples = 0;
   run_ground_truth(run.model, inputs, [&](long k, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
@@ -87,20 +90,10 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     masks.push_back(imu.mask());
     if (inputs.time(k) >= s.settle_s) {
       ++e_samples;
-      for (int i = 0; i < Sensors::imus; ++i) {
-        const auto& nd = imu.plates()[static_cast<std::size_t>(i)].nodes;
-        Eigen::Matrix<double, 6, 1> d, dv;
-        d << node_displacement(run.model, nd[0], x) - node_displacement(run.model, nd[1], x),
-            node_displacement(run.model, nd[1], x) - node_displacement(run.model, nd[2], x);
-        dv << node_displacement(run.model, nd[0], v) - node_displacement(run.model, nd[1], v),
-            node_displacement(run.model, nd[1], v) - node_displacement(run.model, nd[2], v);
-        const int rd = layout.displacement_row(i);
-        e2_displacement += ((ys.back().segment<6>(rd) - d).array().square() / r_assumed.segment<6>(rd).array()).sum();
-        if (Sensors::rates) {
-          const int rv = layout.velocity_row(i);
-          e2_velocity += ((ys.back().segment<6>(rv) - dv).array().square() / r_assumed.segment<6>(rv).array()).sum();
-        }
-      }
+      const int rd = layout.displacement_row(0);
+      e2_displacement += ((ys.back().segment(rd, nd) - Eigen::VectorXd(H * x)).array().square() / r_assumed.segment(rd, nd).array()).sum();
+      if (Sensors::rates)
+        e2_velocity += ((ys.back().segment(0, nd) - Eigen::VectorXd(H * v)).array().square() / r_assumed.segment(0, nd).array()).sum();
     }
     // Z_k = A1 Z_{k-1} + Af f_{k-1} + Ap p_{k-1} (MATH.md §4): the step at sample k predicts with
     // the pressure applied over the last sample period, then updates with y_k.
@@ -128,7 +121,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     double walk_scale;     ///< C_f = walk_scale * the generator's default
     bool truncation;       ///< R with the truncation term of MATH.md §6
     bool gate;             ///< chi-square innovation gate on
-    double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (a plate-strain term)
+    double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (their measured disagreement)
   };
   const std::vector<KalmanSetting> settings = {{"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
                                                {"defaults + truncation term", 1.0, 1.0, true, true},
@@ -149,8 +142,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     const KalmanSetting& ks = settings[si];
     Noise noise = ks.truncation ? noise_with_truncation_term<Model, Sensors>() : default_noise<Model, Sensors>();
     if (ks.rate_noise_scale != 1.0) {
-      // The plate is not rigid in the FE model: its strain rate is ~15 sigma of the gyro-rate
-      // rows (imu_error_over_assumed_noise), which the rigid-plate H of MATH.md §6 does not model.
+      // The gyro-rate rows disagree with H v of the true state by far more than the generator's
+      // rate noise (imu_error_over_assumed_noise, docs/demo.md).
       Eigen::Matrix<double, Noise::ny, Noise::ny> R = noise.R();
       const int nv = 6 * Sensors::imus;
       R.topLeftCorner(nv, nv) *= ks.rate_noise_scale * ks.rate_noise_scale;
