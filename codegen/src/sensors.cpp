@@ -107,18 +107,35 @@ SparseMatrix measurement_matrix(const FemModel& model, const std::vector<ImuPlat
 }
 
 Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate) {
-  // theta x p = -[p]_x theta: the rigid map A (6 x 3); P = A (A^T A)^{-1} A^T. The plate's three
-  // nodes are non-collinear, so A has full column rank.
+  // The IMU's orientation is the rotation that best fits the plate's three nodes about their
+  // centroid (Kabsch, imu_synthesis.cpp); linearized, theta = argmin sum_t |theta x c_t - e_t|^2
+  // with c_t the rest nodes and e_t their displacements, both relative to the centroid. Written
+  // on D = [u_i - u_j; u_j - u_k]: e = E D, the normal equations give theta = G^-1 B^T E D with
+  // B = [-[c_t]_x] (9 x 3), G = B^T B, and the rows the IMU reports are A theta, A = [-[p_ij]_x;
+  // -[p_jk]_x] (6 x 3, theta x p = -[p]_x theta). P = A G^-1 B^T E is a projector (E A = B:
+  // rigid rotations are kept exactly), oblique in D's Euclidean metric: a plate's strain moves
+  // the fitted rotation the way it moves Kabsch's, which is what makes H v agree with the gyro
+  // (docs/demo.md, IMU consistency).
   auto skew = [](const Eigen::Vector3d& v) {
     Eigen::Matrix3d S;
     S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
     return S;
   };
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  Eigen::Matrix<double, 9, 6> E;  // node displacements about the centroid from D
+  E << 2 * I, I, -I, I, -I, -2 * I;
+  E /= 3.0;
+  Eigen::Matrix<double, 6, 1> p;
+  p << plate.p_ij, plate.p_jk;
+  const Eigen::Matrix<double, 9, 1> c = E * p;  // rest nodes about the centroid
+  Eigen::Matrix<double, 9, 3> B;
   Eigen::Matrix<double, 6, 3> A;
+  for (int t = 0; t < 3; ++t) B.middleRows<3>(3 * t) = -skew(c.segment<3>(3 * t));
   A.topRows<3>() = -skew(plate.p_ij);
   A.bottomRows<3>() = -skew(plate.p_jk);
-  const Eigen::Matrix3d G = A.transpose() * A;
-  return A * G.ldlt().solve(A.transpose());
+  // The plate's nodes are non-collinear (make_plate), so G is positive definite.
+  const Eigen::Matrix3d G = B.transpose() * B;
+  return A * G.ldlt().solve(B.transpose() * E);
 }
 
 SparseMatrix imu_measurement_matrix(const FemModel& model, const std::vector<ImuPlate>& plates) {

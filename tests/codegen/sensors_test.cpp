@@ -7,6 +7,7 @@
 #include <random>
 
 #include "proprio/codegen/error.hpp"
+#include "proprio/codegen/imu_synthesis.hpp"
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/reduce.hpp"
 
@@ -83,20 +84,55 @@ TEST(MeasurementMatrix, RigidRotationGivesRotatedRelativeVectors) {
   EXPECT_LT((yp - y).norm(), 0.05 * y.norm());
 }
 
-TEST(MeasurementMatrix, RigidProjectorIsARank3OrthogonalProjector) {
-  const ImuPlate plate = make_plate(bar(), "a", {0.005, 0.01, 0.05});
+TEST(MeasurementMatrix, RigidProjectorIsTheLinearizedKabschFitOfThePlate) {
+  const FemModel& m = bar();
+  const ImuPlate plate = make_plate(m, "a", {0.005, 0.01, 0.05});
   const Eigen::Matrix<double, 6, 6> P = rigid_projector(plate);
   EXPECT_LT((P * P - P).norm(), 1e-12);
-  EXPECT_LT((P - P.transpose()).norm(), 1e-12);
   EXPECT_NEAR(P.trace(), 3.0, 1e-12);
-  // theta x p is kept; a stretch of the plate (p_ij -> 1.1 p_ij) is removed along its own direction.
+  // theta x p is kept exactly.
   const Eigen::Vector3d theta(0.1, -0.2, 0.3);
   Eigen::Matrix<double, 6, 1> rot;
   rot << theta.cross(plate.p_ij), theta.cross(plate.p_jk);
   EXPECT_LT((P * rot - rot).norm(), 1e-12 * rot.norm());
-  Eigen::Matrix<double, 6, 1> stretch;
-  stretch << plate.p_ij, Eigen::Vector3d::Zero();
-  EXPECT_LT(stretch.dot(P * stretch), 1e-9 * stretch.squaredNorm());
+  // A small rotation plus a strain of the plate: P of the raw rows is the rotation the IMU's
+  // orientation (Kabsch, plate_motion) reads, to second order in the motion. An orthogonal
+  // projector in the raw rows' metric misses by the strain's first-order share.
+  const Eigen::Vector3d small = 1e-5 * Eigen::Vector3d(1.0, -2.0, 0.5);
+  const double strain = 2e-5;
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(m.n());
+  const Eigen::Vector3d centroid = (m.mesh.nodes.col(plate.nodes[0]) + m.mesh.nodes.col(plate.nodes[1]) +
+                                    m.mesh.nodes.col(plate.nodes[2])) / 3.0;
+  const Eigen::Matrix3d stretch = Eigen::Vector3d(1.0, -0.4, 0.7).asDiagonal();
+  for (int t = 0; t < 3; ++t) {
+    const int node = plate.nodes[static_cast<std::size_t>(t)];
+    const Eigen::Vector3d c = m.mesh.nodes.col(node) - centroid;
+    const Eigen::Vector3d d = small.cross(c) + strain * (stretch * c) + Eigen::Vector3d(2e-6, 0, -1e-6);
+    for (int k = 0; k < 3; ++k) {
+      const int i = m.free_of_global[3 * node + k];
+      ASSERT_GE(i, 0);
+      u(i) = d(k);
+    }
+  }
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.n());
+  const Eigen::AngleAxisd kabsch(plate_motion(m, plate, u, zero, zero).rotation);
+  const Eigen::Vector3d theta_k = kabsch.angle() * kabsch.axis();
+  Eigen::Matrix<double, 6, 1> read;
+  read << theta_k.cross(plate.p_ij), theta_k.cross(plate.p_jk);
+  const Eigen::Matrix<double, 6, 1> raw = measurement_matrix(m, {plate}) * u;
+  const Eigen::Matrix<double, 6, 1> projected = P * raw;
+  EXPECT_LT((projected - read).norm(), 1e-3 * read.norm());
+  // The orthogonal projector of the raw rows (a fit in their own metric) misses by the strain's
+  // first-order share: the check above tells the two fits apart.
+  auto skew = [](const Eigen::Vector3d& v) {
+    Eigen::Matrix3d S;
+    S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+    return S;
+  };
+  Eigen::Matrix<double, 6, 3> A;
+  A << -skew(plate.p_ij), -skew(plate.p_jk);
+  const Eigen::Matrix<double, 6, 1> orthogonal = A * (A.transpose() * A).ldlt().solve(A.transpose() * raw);
+  EXPECT_GT((orthogonal - read).norm(), 1e-2 * read.norm());
 }
 
 TEST(Observability, OneImuCannotObserveSixModesTwoCan) {

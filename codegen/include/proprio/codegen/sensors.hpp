@@ -33,7 +33,10 @@ SparseMatrix measurement_matrix(const FemModel& model, const std::vector<ImuPlat
 /// Projector (6 x 6) onto what an IMU can measure of its plate: the relative displacements of a
 /// rigid rotation theta, [theta x p_ij; theta x p_jk], a 3-dimensional subspace. The FEM lets a
 /// plate strain as well; an IMU cannot see that, so one IMU carries at most 3 independent
-/// displacement measurements (and 3 rates), whatever the rank of its 6 raw rows.
+/// displacement measurements (and 3 rates), whatever the rank of its 6 raw rows. theta is the
+/// linearized best-fit (Kabsch) rotation of the three nodes about their centroid, the same fit
+/// the IMU synthesizer's orientation uses (plate_motion), so P is oblique: strain maps to the
+/// rotation Kabsch would read from it.
 Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate);
 
 /// The measurement matrix the estimators use: blkdiag(rigid_projector(plate_i)) H. Synthetic
