@@ -1,9 +1,13 @@
 // proprio online side: raw IMU samples (body-frame accelerometer and gyro) to the relative
-// measurements of MATH.md §6, (4.2)-(4.3):
-//   d = [u_i - u_j; u_j - u_k] = (dR - I) [p_ij(0); p_jk(0)],   dR = R(t) R(0)^T
-//   v = d'                      = [w x dR p_ij(0); w x dR p_jk(0)], w = R(t) omega_body
-// with R(t) the IMU's world-from-body orientation and p_ij(0) = x_i - x_j of the plate nodes at
-// rest (world frame).
+// measurements of MATH.md §6, (4.2)-(4.3), in the small-rotation form the linear model predicts:
+//   d = [theta x p_ij(0); theta x p_jk(0)],      theta = log(dR) (rotation vector), dR = R(t) R(0)^T
+//   v = d' = [theta' x p_ij(0); theta' x p_jk(0)], theta' = J_l(theta)^-1 w,  w = R(t) omega_body
+// with R(t) the IMU's world-from-body orientation, p_ij(0) = x_i - x_j of the plate nodes at
+// rest (world frame) and J_l the left Jacobian of SO(3). (R(t) - I) p of (4.2) equals theta x p
+// to first order; the model H x is linear in the plate's rotation, and theta x p is what it
+// predicts to second order in theta, (R - I) p only to first. The difference matters most for
+// the rates: w x dR p differs from theta' x p by O(|theta| |w| |p|), which for a PneuNet bent by
+// 0.1-0.2 rad was 8 times the gyro noise (docs/demo.md, IMU consistency).
 //
 // Orientation: a complementary filter on the unit quaternion (Mahony's, proportional term):
 // the gyro is integrated exactly over each sample (q <- q * exp(omega dt / 2)), then the tilt is
@@ -96,8 +100,29 @@ class ImuAttitudeFilter {
   Status status_ = Status::not_initialized;
 };
 
+/// Heading drift as measurement noise (MATH.md §6: rotation about gravity is not seen by the
+/// accelerometer). An IMU's heading is the integral of its gyro alone, so its error grows with
+/// the gyro bias and time, unbounded. For the R block of one IMU's 6 displacement rows:
+///   sigma^2 a a^T,  a = [g x p_ij(0); g x p_jk(0)],
+/// the relative displacements of a unit rotation about the gravity axis g (unit vector along
+/// `gravity`). With sigma well above the expected drift, an estimator weighs that one direction
+/// per IMU as unknown: its static least squares and case-identification score, which would read
+/// the drift as shape or as another contact case, no longer do (docs/demo.md). A robot whose
+/// plates bend about gravity loses that information with it, as it must: no IMU holds it.
+/// Returns invalid_argument (out unchanged) for a zero or non-finite gravity or sigma < 0.
+inline Status heading_drift_covariance(const ImuPlate& plate, const Eigen::Vector3d& gravity, double sigma_rad,
+                                       Eigen::Matrix<double, 6, 6>& out) noexcept {
+  const double gn = gravity.norm();
+  if (!gravity.allFinite() || !(gn > 0.0) || !(sigma_rad >= 0.0) || !std::isfinite(sigma_rad)) return Status::invalid_argument;
+  const Eigen::Vector3d g = gravity / gn;
+  Eigen::Matrix<double, 6, 1> a;
+  a << g.cross(plate.p_ij), g.cross(plate.p_jk);
+  out.noalias() = (sigma_rad * sigma_rad) * (a * a.transpose());
+  return Status::ok;
+}
+
 /// One IMU bonded to a plate: raw samples in, ImuMeasurement (relative displacement and rate of
-/// the plate vectors, MATH.md (4.2)) out.
+/// the plate vectors, MATH.md (4.2), small-rotation form of the header) out.
 class ImuPlateTracker {
  public:
   /// rest_orientation: the IMU's world-from-body orientation R(0) with the robot at rest.
@@ -132,16 +157,35 @@ class ImuPlateTracker {
     return Status::ok;
   }
 
-  /// Relative measurement for the current orientation and body rate (no filtering).
+  /// Relative measurement for the current orientation and body rate (no filtering), header (4.2).
   void measurement(const Eigen::Vector3d& gyro_body, ImuMeasurement& out) const noexcept {
-    const Eigen::Matrix3d dR = (filter_.orientation() * q0_.conjugate()).toRotationMatrix();
-    const Eigen::Vector3d a = dR * plate_.p_ij, b = dR * plate_.p_jk;
-    out.displacement.head<3>() = a - plate_.p_ij;
-    out.displacement.tail<3>() = b - plate_.p_jk;
+    const Eigen::Vector3d theta = rotation_vector(filter_.orientation() * q0_.conjugate());
+    out.displacement.head<3>() = theta.cross(plate_.p_ij);
+    out.displacement.tail<3>() = theta.cross(plate_.p_jk);
     const Eigen::Vector3d w = filter_.orientation() * gyro_body;  // world-frame rate
-    out.velocity.head<3>() = w.cross(a);
-    out.velocity.tail<3>() = w.cross(b);
+    const Eigen::Vector3d theta_dot = left_jacobian_inverse_times(theta, w);
+    out.velocity.head<3>() = theta_dot.cross(plate_.p_ij);
+    out.velocity.tail<3>() = theta_dot.cross(plate_.p_jk);
     out.valid = true;
+  }
+
+  /// log of a unit quaternion: the rotation vector of angle in [0, pi].
+  static Eigen::Vector3d rotation_vector(Eigen::Quaterniond q) noexcept {
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    const double n = q.vec().norm();
+    if (n < 1e-8) return 2.0 * q.vec() / q.w();  // angle = 2 atan(n / w), to O(n^3)
+    return (2.0 * std::atan2(n, q.w()) / n) * q.vec();
+  }
+
+  /// theta' = J_l(theta)^-1 w: the rate of the rotation vector under a world-frame angular
+  /// velocity w, J_l^-1 = I - [theta]/2 + c [theta]^2 with c = 1/phi^2 - cot(phi/2) / (2 phi),
+  /// phi = |theta| (c -> 1/12 as phi -> 0, 1/pi^2 at phi = pi).
+  static Eigen::Vector3d left_jacobian_inverse_times(const Eigen::Vector3d& theta, const Eigen::Vector3d& w) noexcept {
+    const double phi = theta.norm();
+    const double c = phi < 1e-4 ? 1.0 / 12.0 + phi * phi / 720.0
+                                : 1.0 / (phi * phi) - std::cos(0.5 * phi) / (2.0 * phi * std::sin(0.5 * phi));
+    const Eigen::Vector3d tw = theta.cross(w);
+    return w - 0.5 * tw + c * theta.cross(tw);
   }
 
   const ImuAttitudeFilter& filter() const noexcept { return filter_; }

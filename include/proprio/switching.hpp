@@ -4,8 +4,9 @@
 //   T_ji = (U_j^T M U_j)^-1 U_j^T M U_i     (xi and xi'; covariance congruence; force restarted
 //                                            at zero with the wide initial covariance)
 // Beyond the thesis, Mode::identify runs the whole bank on every sample and picks the active case
-// itself by the innovation log-likelihood (Kalman strategies) or the projection residual (static
-// least squares, momentum observer), exponentially forgotten, with hysteresis: a challenger must
+// itself by the innovation log-likelihood (Kalman strategies), the likelihood ratio of the case's
+// quasi-static hypothesis (static least squares) or the projection residual (momentum observer),
+// exponentially forgotten, with hysteresis: a challenger must
 // lead the active case by `hysteresis` (log-likelihood units) for `dwell` consecutive samples.
 //
 // The cases type (generated per robot; hand-written in tests):
