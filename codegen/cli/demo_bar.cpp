@@ -41,8 +41,10 @@ codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, dou
   if (switch_period > 0.0) {
     // A moving contact presses: a mean force of kMovingMeanOverRms x the random part's RMS, in the
     // bending plane (x, y; the bar's axis is z), lifting off and landing again over
-    // kMovingTaperS at each change of segment (0.3 s, half the first mode's period: a 20 ms
-    // taper rings the bar and the static bank then scores the ringing, docs/demo.md).
+    // kMovingTaperS at each change of segment: 1 s, longer than the first mode's period (0.67 s),
+    // so that landing does not ring the bar (3 % damping: the ringing outlives a 2 s dwell). With
+    // 0.3 and 0.5 s tapers, the true case's quasi-static residual of the noise-free H x was
+    // 0.72 and 0.36 (in units of R, over the record) against 3e-4 with 1 s, docs/demo.md.
     o.force_mean = Eigen::Vector3d(1, 1, 0) * (kMovingMeanOverRms * force_rms / std::sqrt(2.0));
     o.switch_taper = kMovingTaperS;
   }
@@ -59,7 +61,8 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
 
   StaticLeastSquaresOptions options;
   options.lambda = StudySensors::lambda;
-  auto est = std::make_unique<StaticEstimator>(default_noise<StudyCase, StudySensors>(), options);
+  auto est = std::make_unique<StaticEstimator>(with_heading_drift<bar::info, StudyCase, StudySensors>(default_noise<StudyCase, StudySensors>()),
+                                               options);
   if (est->status() != Status::ok) throw codegen::Error(std::string("bar static estimator: ") + to_string(est->status()));
   ImuFrontEnd<bar::info, StudySensors> imu(run.model, 21);
   imu.level_on_first_sample();  // the run starts at the static equilibrium (bar_inputs)
@@ -168,7 +171,7 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
 
 std::vector<StudyResult> run_bar_studies(const Settings& s) {
   const std::vector<int> schedule = s.quick ? std::vector<int>{9, 5} : std::vector<int>{9, 5, 7, 3, 8, 6};
-  const double period = s.quick ? 1.0 : 2.0;
+  const double period = 2.0;  // 2 x kMovingTaperS of lift-off and landing fit in a dwell
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "bar.yaml", {StudyCase::name});
   check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, StudyCase::U1_out(),
                              output_nodes<bar::info>());

@@ -20,7 +20,7 @@ inline constexpr double kForceCutoffHz = 0.15;
 // tip deflection over the length, and the lift-off / landing taper at a change of segment.
 inline constexpr double kMovingMeanOverRms = 3.0;
 inline constexpr double kMovingRmsFraction = 0.03;
-inline constexpr double kMovingTaperS = 0.3;
+inline constexpr double kMovingTaperS = 1.0;
 
 /// Random force amplitude (RMS per component) that bends the bar's tip by `fraction` of its
 /// length in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).

@@ -14,11 +14,13 @@ template <std::size_t I>
 using CaseSensors = std::tuple_element_t<I, bar::cases::sensors>;
 
 template <std::size_t I>
-BankEstimator<CaseModel<I>, CaseSensors<I>> bank_member() {
+BankEstimator<CaseModel<I>, CaseSensors<I>> bank_member(double heading_drift_rad) {
   StaticLeastSquaresOptions o;
   o.lambda = CaseSensors<I>::lambda;
   o.compute_likelihood = true;  // the quasi-static likelihood ratio: the identification score
-  return BankEstimator<CaseModel<I>, CaseSensors<I>>(default_noise<CaseModel<I>, CaseSensors<I>>(), o);
+  auto noise = default_noise<CaseModel<I>, CaseSensors<I>>();
+  if (heading_drift_rad > 0.0) noise = with_heading_drift<bar::info, CaseModel<I>, CaseSensors<I>>(noise, heading_drift_rad);
+  return BankEstimator<CaseModel<I>, CaseSensors<I>>(noise, o);
 }
 
 // The bank reports the active case's force in x, y, z only if no case removed a direction.
@@ -28,9 +30,9 @@ bool every_case_estimates_xyz(std::index_sequence<I...>) {
 }
 
 template <std::size_t... I>
-auto make_bank(std::index_sequence<I...>, const SwitchingOptions& options) {
+auto make_bank(std::index_sequence<I...>, const SwitchingOptions& options, double heading_drift_rad) {
   using Bank = SwitchingEstimator<bar::cases, BankEstimator<CaseModel<I>, CaseSensors<I>>...>;
-  return std::make_unique<Bank>(bank_member<I>()..., options);
+  return std::make_unique<Bank>(bank_member<I>(heading_drift_rad)..., options);
 }
 
 }  // namespace
@@ -65,8 +67,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   if (!every_case_estimates_xyz(std::make_index_sequence<bar::cases::count>{}))
     throw codegen::Error("bar moving contact: a case removed a force direction (force_basis() is not the identity), so the "
                          "cases' forces are not comparable component by component");
-  auto replay = [&](const SwitchingOptions& so) {
-    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so);
+  auto replay = [&](const SwitchingOptions& so, double heading_drift_rad) {
+    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so, heading_drift_rad);
     if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));
     Trace tr;
     tr.dt = inputs.dt;
@@ -84,24 +86,26 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
     }
     return tr;
   };
-  std::vector<SwitchingOptions> settings;
-  for (double forgetting : {0.995, 0.98, 0.999})
-    for (double hysteresis : {20.0, 5.0}) {
-      SwitchingOptions so;
-      so.mode = SwitchingOptions::Mode::identify;
-      so.initial_case = static_cast<std::size_t>(schedule.front());
-      so.forgetting = forgetting;
-      so.hysteresis = hysteresis;
-      settings.push_back(so);
-    }
+  std::vector<std::pair<SwitchingOptions, double>> settings;  // and the heading-drift sigma (0: none)
+  for (double drift : {kHeadingDriftRad, 0.0})
+    for (double forgetting : {0.995, 0.98, 0.999})
+      for (double hysteresis : {20.0, 5.0}) {
+        SwitchingOptions so;
+        so.mode = SwitchingOptions::Mode::identify;
+        so.initial_case = static_cast<std::size_t>(schedule.front());
+        so.forgetting = forgetting;
+        so.hysteresis = hysteresis;
+        settings.push_back({so, drift});
+      }
   nlohmann::json sweep = nlohmann::json::array();
   Trace tr;
   for (std::size_t i = 0; i < settings.size(); ++i) {
-    Trace t = replay(settings[i]);
+    Trace t = replay(settings[i].first, settings[i].second);
     nlohmann::json m = identification_metrics(t, 0.05);
-    m["forgetting"] = settings[i].forgetting;
-    m["hysteresis"] = settings[i].hysteresis;
-    m["dwell"] = settings[i].dwell;
+    m["forgetting"] = settings[i].first.forgetting;
+    m["hysteresis"] = settings[i].first.hysteresis;
+    m["dwell"] = settings[i].first.dwell;
+    m["heading_drift_rad"] = settings[i].second;
     sweep.push_back(m);
     if (i == 0) tr = std::move(t);
   }
@@ -125,7 +129,10 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   j.update(shape_metrics(tr, static_cast<int>(out_nodes.size()), s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j.update(identification_metrics(tr, 0.05));
-  j["identification_settings"] = {{"forgetting", settings[0].forgetting}, {"hysteresis", settings[0].hysteresis}, {"dwell", settings[0].dwell}};
+  j["identification_settings"] = {{"forgetting", settings[0].first.forgetting},
+                                   {"hysteresis", settings[0].first.hysteresis},
+                                   {"dwell", settings[0].first.dwell},
+                                   {"heading_drift_rad", settings[0].second}};
   j["identification_sweep"] = sweep;
   j["step_latency_ns_median"] = median(tr.latency_ns);
 
@@ -141,7 +148,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   md << "## Bar, moving contact (beyond the thesis: MATH.md §8 with case identification)\n\n"
      << "The contact moves every " << fmt(period) << " s through the segments " << j["schedule"].dump()
      << "; a `SwitchingEstimator` over all " << bar::cases::count << " generated static estimators picks the active case "
-     << "by projection residual with hysteresis.\n\n"
+     << "by the likelihood ratio of each case's quasi-static hypothesis, with hysteresis; R carries the heading-drift term "
+     << "(docs/demo.md).\n\n"
      << "| quantity | value |\n|---|---|\n"
      << "| case identification accuracy (> 50 ms after each change) | " << fmt(j["case_identification_accuracy"].get<double>()) << " |\n"
      << "| switch latency, mean | " << fmt(j["switch_latency_ms"].get<double>()) << " ms |\n"
@@ -149,9 +157,10 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
      << "| force relative RMS error | " << fmt(j["force_rel_rms_error"]["total"].get<double>()) << " |\n"
      << "| step latency of the bank, median | " << fmt(j["step_latency_ns_median"].get<double>()) << " ns |\n\n"
      << "![moving contact](figures/bar_moving_contact.png)\n\n"
-     << "Sensitivity to the identification settings (same record):\n\n| forgetting | hysteresis | accuracy | switch latency |\n|---|---|---|---|\n";
+     << "Sensitivity to the identification settings (same record; heading drift: the sigma of R's heading-drift term, "
+     << "0 = none):\n\n| heading drift (rad) | forgetting | hysteresis | accuracy | switch latency |\n|---|---|---|---|---|\n";
   for (const auto& m : sweep)
-    md << "| " << m["forgetting"].get<double>() << " | " << m["hysteresis"].get<double>() << " | "
+    md << "| " << m["heading_drift_rad"].get<double>() << " | " << m["forgetting"].get<double>() << " | " << m["hysteresis"].get<double>() << " | "
        << fmt(m["case_identification_accuracy"].get<double>()) << " | " << fmt(m["switch_latency_ms"].get<double>()) << " ms |\n";
   md << "\n";
   res.summary = j;

@@ -107,18 +107,57 @@ NoiseFor<Model, Sensors> default_noise() {
 /// The Hankel values are in the reduction's weighted input units; c converts them to metres^2 by
 /// matching the retained part to the generator's prior (the one behind lambda, docs/codegen.md):
 ///   c trace(H U_1 diag(sigma_1) U_1^T H^T) = trace(H U_1 (Kr^-1 / lambda) U_1^T H^T).
+///
+/// `rate_omega2` (optional, one per U_2 column): the rate block uses each truncated column's own
+/// squared frequency, c (H U_2) diag(omega_j^2 sigma_2j) (H U_2)^T, instead of omega_1^2 for all:
+/// a truncated column vibrates faster than the lowest mode, so its velocity is larger.
 template <class Model, class Sensors>
-NoiseFor<Model, Sensors> noise_with_truncation_term() {
-  NoiseFor<Model, Sensors> n = default_noise<Model, Sensors>();
+NoiseFor<Model, Sensors> noise_with_truncation_term(const Eigen::VectorXd* rate_omega2 = nullptr) {
+  using N = NoiseFor<Model, Sensors>;
+  N n = default_noise<Model, Sensors>();
   const Eigen::MatrixXd hu1 = Sensors::HU1(), kr = Model::Kr();
   const Eigen::VectorXd s1 = Model::hankel_values().head(Model::r);
   const double prior = (hu1 * kr.llt().solve(hu1.transpose())).trace() / Sensors::lambda;
   const double c = prior / (hu1 * s1.asDiagonal() * hu1.transpose()).trace();
   const double w1 = 2.0 * 3.141592653589793 * Model::lowest_frequency_hz;
-  if (n.add_truncation_term(MeasurementLayout{Sensors::imus, Sensors::rates}, Sensors::HU2(), Model::sigma2(), c, c * w1 * w1) !=
-      Status::ok)
+  const MeasurementLayout layout{Sensors::imus, Sensors::rates};
+  if (n.add_truncation_term(layout, Sensors::HU2(), Model::sigma2(), c, rate_omega2 ? 0.0 : c * w1 * w1) != Status::ok)
     throw codegen::Error(std::string("truncation term of case ") + Model::name + " gives an invalid R");
+  if (rate_omega2 && Sensors::rates) {
+    const Eigen::MatrixXd hu2 = Sensors::HU2();
+    if (rate_omega2->size() != hu2.cols()) throw codegen::Error("truncation term: one frequency per U_2 column");
+    const Eigen::VectorXd s = Model::sigma2().cwiseProduct(*rate_omega2);
+    Eigen::Matrix<double, N::ny, N::ny> R = n.R();
+    const int nd = 6 * Sensors::imus;
+    R.topLeftCorner(nd, nd) += c * hu2 * s.asDiagonal() * hu2.transpose();
+    n = N::make(R, n.Qz(), n.Cf());
+    if (!n.valid()) throw codegen::Error(std::string("rate truncation term of case ") + Model::name + " gives an invalid R");
+  }
   return n;
+}
+
+/// Heading drift (include/proprio/imu.hpp, heading_drift_covariance) added to R's displacement
+/// block of every IMU: the IMUs' heading is gyro-only and drifts (gyro bias 0.05 deg/s after
+/// calibration, codegen::ImuNoise::mpu9250: 0.3-0.6 deg over a 6-12 s run), so the estimators
+/// should not read it as shape or as a contact case. sigma_rad well above that drift makes the
+/// one direction per IMU a nuisance. Gravity is the synthesizer's, world -z.
+inline constexpr double kHeadingDriftRad = 0.05;
+template <class Info, class Model, class Sensors>
+NoiseFor<Model, Sensors> with_heading_drift(const NoiseFor<Model, Sensors>& n, double sigma_rad = kHeadingDriftRad) {
+  using N = NoiseFor<Model, Sensors>;
+  Eigen::Matrix<double, N::ny, N::ny> R = n.R();
+  const MeasurementLayout layout{Sensors::imus, Sensors::rates};
+  const Eigen::Vector3d gravity(0, 0, -9.80665);
+  for (int i = 0; i < Sensors::imus; ++i) {
+    Eigen::Matrix<double, 6, 6> C;
+    const ImuPlate plate{Info::imu_p_ij().col(i), Info::imu_p_jk().col(i)};
+    if (heading_drift_covariance(plate, gravity, sigma_rad, C) != Status::ok)
+      throw codegen::Error("heading drift term: invalid plate or sigma");
+    R.template block<6, 6>(layout.displacement_row(i), layout.displacement_row(i)) += C;
+  }
+  N out = N::make(R, n.Qz(), n.Cf());
+  if (!out.valid()) throw codegen::Error(std::string("heading drift term of case ") + Model::name + " gives an invalid R");
+  return out;
 }
 
 /// Force directions the IMUs see above their noise (docs/demo.md): the right singular vectors of

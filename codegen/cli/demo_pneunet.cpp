@@ -122,14 +122,29 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     bool truncation;       ///< R with the truncation term of MATH.md §6
     bool gate;             ///< chi-square innovation gate on
     double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (their measured disagreement)
+    bool heading_drift = false;     ///< R with the heading-drift term (with_heading_drift)
+    bool rate_truncation_per_column = false;  ///< truncation term's rate block with each U_2 column's frequency
   };
   const std::vector<KalmanSetting> settings = {{"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
+                                               {"truncation term, rate noise x3", 1.0, 1.0, true, true, 3.0},
+                                               {"truncation term, heading drift", 1.0, 1.0, true, true, 1.0, true},
+                                               {"truncation term, U_2 column frequencies on rates", 1.0, 1.0, true, true, 1.0, false, true},
+                                               {"truncation term, U_2 column frequencies, rate noise x3", 1.0, 1.0, true, true, 3.0, false, true},
+                                               {"truncation term, rate noise x3, heading drift", 1.0, 1.0, true, true, 3.0, true},
+                                               {"truncation term, rate noise x10, heading drift", 1.0, 1.0, true, true, 10.0, true},
                                                {"defaults + truncation term", 1.0, 1.0, true, true},
                                                {"generator defaults", 1.0, 1.0, false, true},
                                                {"defaults + truncation term, no gate", 1.0, 1.0, true, false},
                                                {"truncation term, Q_z x100", 100.0, 1.0, true, true},
                                                {"truncation term, C_f x10", 1.0, 10.0, true, true},
                                                {"truncation term, C_f x0.1", 1.0, 0.1, true, true}};
+  // Squared frequency of each truncated column (Rayleigh quotient on the full model), for the
+  // rate block of the truncation term (noise_with_truncation_term).
+  Eigen::VectorXd u2_omega2(red.U2.cols());
+  for (Eigen::Index j = 0; j < red.U2.cols(); ++j) {
+    const Eigen::VectorXd u = red.U2.col(j);
+    u2_omega2(j) = u.dot(run.model.K * u) / u.dot(run.model.M * u);
+  }
   MomentumObserverOptions mo;
   mo.lambda = Sensors::lambda;
   auto observer = std::make_unique<Observer>(default_noise<Model, Sensors>(), mo);
@@ -140,7 +155,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   std::map<long, Eigen::VectorXd> xhat_kept;
   for (std::size_t si = 0; si < settings.size(); ++si) {
     const KalmanSetting& ks = settings[si];
-    Noise noise = ks.truncation ? noise_with_truncation_term<Model, Sensors>() : default_noise<Model, Sensors>();
+    Noise noise = ks.truncation ? noise_with_truncation_term<Model, Sensors>(ks.rate_truncation_per_column ? &u2_omega2 : nullptr)
+                                : default_noise<Model, Sensors>();
     if (ks.rate_noise_scale != 1.0) {
       // The gyro-rate rows disagree with H v of the true state by far more than the generator's
       // rate noise (imu_error_over_assumed_noise, docs/demo.md).
@@ -149,6 +165,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       R.topLeftCorner(nv, nv) *= ks.rate_noise_scale * ks.rate_noise_scale;
       noise = Noise::make(R, noise.Qz(), noise.Cf());
     }
+    if (ks.heading_drift) noise = with_heading_drift<pn::info, Model, Sensors>(noise);
     noise = Noise::make(noise.R(), ks.process_scale * noise.Qz(), ks.walk_scale * noise.Cf());
     AugmentedKalmanOptions ko;
     if (!ks.gate) ko.gate_probability = 1.0;

@@ -174,16 +174,17 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
     ref2 += pt[k].array().square();
     ++count;
   }
-  // delay: the lag (0..300 ms) that maximises the correlation of the estimate with the truth
-  const long max_lag = std::lround(0.3 / dt);
+  // delay: the lag (0..300 ms) that minimises the mean squared difference of the estimate lag
+  // samples later from the truth, over one window for every lag (a window that shrinks with the
+  // lag, or an unnormalised correlation, drifts to the search bound on a slow force)
+  const long max_lag = std::min<long>(std::lround(0.3 / dt), static_cast<long>(truth.size() - k0) / 2);
   long best_lag = 0;
-  double best = -1e300;
+  double best = 1e300;
   for (long lag = 0; lag <= max_lag; ++lag) {
-    double c = 0.0;
-    for (std::size_t k = k0; k + static_cast<std::size_t>(lag) < truth.size(); ++k)
-      c += pt[k].dot(pe[k + static_cast<std::size_t>(lag)]);
-    c /= static_cast<double>(std::max<std::size_t>(1, truth.size() - k0 - static_cast<std::size_t>(lag)));
-    if (c > best) best = c, best_lag = lag;
+    double e = 0.0;
+    for (std::size_t k = k0; k + static_cast<std::size_t>(max_lag) < truth.size(); ++k)
+      e += (pe[k + static_cast<std::size_t>(lag)] - pt[k]).squaredNorm();
+    if (e < best) best = e, best_lag = lag;
   }
   nlohmann::json per_axis = nlohmann::json::object();
   const char* axes[3] = {"x", "y", "z"};
