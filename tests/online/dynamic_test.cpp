@@ -12,8 +12,10 @@ namespace {
 using Act = Synthetic<6, 3, 2>;
 using Pas = Synthetic<6, 3, 0>;
 
+/// jump_at >= 0: the truth's state jumps there (the Kalman filters' gate rejects, then forces an
+/// update: AugmentedKalman inflates P^- by the innovation statistic, which must then round alike)
 template <class Model, class Strategy>
-void compare(double tol) {
+void compare(double tol, int jump_at = -1) {
   using S = SyntheticImus<Model, 2, true>;
   using N = NoiseFor<Model, S>;
   const N noise = diagonal_noise<N>(1e-4, 1e-8, 10.0);
@@ -28,6 +30,7 @@ void compare(double tol) {
   for (int k = 0; k < 2000; ++k) {
     Vec<Model::p> p;
     for (int i = 0; i < Model::p; ++i) p(i) = std::sin(0.01 * k + i);
+    if (k == jump_at) truth.Z *= -1.0;
     truth.step(Vec<3>(1.0, -0.5, 0.25), p);
     const Vec<24> y = truth.measure();
     const ImuMask mask = (k % 97 == 5) ? ImuMask::only_missing(k % 2) : ImuMask{};
@@ -54,3 +57,5 @@ TEST(FixedVsDynamic, AugmentedKalman) { compare<Act, strategies::AugmentedKalman
 TEST(FixedVsDynamic, SteadyStateKalman) { compare<Act, strategies::SteadyStateKalman>(1e-12); }
 TEST(FixedVsDynamic, StaticLeastSquares) { compare<Pas, strategies::StaticLeastSquares>(1e-12); }
 TEST(FixedVsDynamic, MomentumObserver) { compare<Act, strategies::MomentumObserver>(1e-12); }
+TEST(FixedVsDynamic, AugmentedKalmanAcrossAJump) { compare<Act, strategies::AugmentedKalman>(1e-12, 1000); }
+TEST(FixedVsDynamic, SteadyStateKalmanAcrossAJump) { compare<Act, strategies::SteadyStateKalman>(1e-12, 1000); }

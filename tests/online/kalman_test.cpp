@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
+#include <string>
 
 #include "helpers.hpp"
 #include "models/oscillator.hpp"
@@ -196,6 +198,83 @@ TEST(AugmentedKalman, CompressedUpdateIsExact) {
   EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
 }
 
+namespace {
+bool exactly_symmetric(const Eigen::MatrixXd& P) { return (P.array() == P.transpose().array()).all(); }
+}  // namespace
+
+TEST(AugmentedKalman, FastUpdateAgreesWithJosephUpdateAcrossAJump) {
+  // The compressed update (P^- - V V^T, V = G L^-T, update_compressed()) against the general
+  // Joseph-form update on the full measurement, through a jump of the state (rejections, then
+  // the re-convergence). Every status equal, P exactly
+  // symmetric after every step (ok, rejected and predict-only steps) on both paths, the estimates
+  // and covariances close, P positive definite at the end.
+  AugmentedKalmanOptions fast, joseph;
+  joseph.compress_measurement = false;
+  SynKF a(syn_noise(), fast), b(syn_noise(), joseph);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  int rejected = 0;
+  double worst_x = 0.0, worst_p = 0.0;
+  for (int k = 0; k < 1200; ++k) {
+    const Vec<2> p(0.2, std::cos(0.02 * k));
+    if (k == 600) truth.Z *= -1.0;  // the jump
+    truth.step(Vec<3>(0.5, 0.0, -1.0), p);
+    const Vec<24> y = truth.measure();
+    const ImuMask mask = (k % 173 == 11) ? ImuMask{3u} : ImuMask{};  // some predict-only steps
+    const Status sa = a.step(y, p, mask), sb = b.step(y, p, mask);
+    ASSERT_EQ(sa, sb) << "step " << k;
+    rejected += sa == Status::outlier_rejected;
+    ASSERT_TRUE(exactly_symmetric(a.core().covariance())) << "step " << k;
+    ASSERT_TRUE(exactly_symmetric(b.core().covariance())) << "step " << k;
+    const Eigen::VectorXd xa = a.core().state(), xb = b.core().state();
+    worst_x = std::max(worst_x, (xa - xb).norm() / xb.norm());
+    worst_p = std::max(worst_p, (a.core().covariance() - b.core().covariance()).norm() / b.core().covariance().norm());
+  }
+  EXPECT_GE(rejected, 5);  // the jump trips the gate on both paths alike (13 samples, measured)
+  auto sci = [](double v) {
+    std::ostringstream o;
+    o << std::scientific << v;
+    return o.str();
+  };
+  RecordProperty("worst_state_difference", sci(worst_x));
+  RecordProperty("worst_covariance_difference", sci(worst_p));
+  // the forced update right after the jump is ill-conditioned (P^- inflated by the innovation
+  // statistic); the two evaluations differ most there
+  EXPECT_LT(worst_x, 1e-7);
+  EXPECT_LT(worst_p, 1e-9);
+  EXPECT_TRUE(is_spd(a.core().covariance()));
+}
+
+namespace {
+/// A gated sample on the fast path of a Kalman strategy leaves exactly the prediction (state and,
+/// for AugmentedKalman, covariance: the predict-only step of a copy); the next sample updates.
+template <class E>
+void rejected_sample_leaves_the_prediction() {
+  E kf(syn_noise());
+  ASSERT_EQ(kf.status(), Status::ok);
+  ReducedTruth<Syn, SynImus> truth;
+  truth.sigma = 1e-4;
+  const Vec<2> p(0.1, 0.0);
+  for (int k = 0; k < 300; ++k) {
+    truth.step(Vec<3>(1, 0, 0), p);
+    ASSERT_EQ(kf.step(truth.measure(), p), Status::ok);
+  }
+  E pred = kf;
+  ASSERT_EQ(pred.step(Vec<24>::Zero(), p, ImuMask{3u}), Status::predict_only);
+  truth.step(Vec<3>(1, 0, 0), p);
+  Vec<24> y = truth.measure();
+  y(20) -= 0.3;
+  ASSERT_EQ(kf.step(y, p), Status::outlier_rejected);
+  EXPECT_EQ(kf.core().rejections(), 1u);
+  EXPECT_TRUE((kf.core().state().array() == pred.core().state().array()).all());
+  EXPECT_TRUE((kf.core().covariance().array() == pred.core().covariance().array()).all());
+  truth.step(Vec<3>(1, 0, 0), p);
+  EXPECT_EQ(kf.step(truth.measure(), p), Status::ok);
+}
+}  // namespace
+
+TEST(AugmentedKalman, RejectedSampleLeavesThePrediction) { rejected_sample_leaves_the_prediction<SynKF>(); }
+
 TEST(AugmentedKalman, PmiPredictionEqualsGenericPrediction) {
   // predict_pmi() (2 r x^2 multiply-adds) against the blockwise F P F^T, on a PMI model (found
   // as such) and on masked samples too (the prediction is shared by both update paths).
@@ -322,6 +401,8 @@ TEST(SteadyStateKalman, ReacquiresAfterAJumpOfTheState) {
   EXPECT_LT((ss.force() - f).norm(), 0.05 * f.norm());
   EXPECT_LT((ss.xi() - truth.xi()).norm(), 1e-2 * truth.xi().norm());
 }
+
+TEST(SteadyStateKalman, RejectedSampleLeavesThePrediction) { rejected_sample_leaves_the_prediction<SynSS>(); }
 
 TEST(Noise, ValidatedAtConstruction) {
   SynNoise::RMatrix R = SynNoise::RMatrix::Identity();

@@ -194,54 +194,105 @@ void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>
   }
 }
 
-/// Solves K S = B for K in place (K holds B on entry), S = L L^T with L the lower triangle of
-/// `llt` (cholesky_in_place() or an Eigen LLT's matrixLLT()): K = B L^-T L^-1, column by column, each column
-/// accumulated as axpys of whole columns of K (fixed length at fixed sizes; Eigen's
+/// Column i of K in place: K.col(i) = (K.col(i) - sum_{k0 <= k < k1} coef(k) K.col(k)) * scale,
+/// in a fixed-size accumulator when the column length is known (dynamic sizes update in place:
+/// no allocation in a step). The column operation of the triangular solves below.
+template <class DK, class Coef>
+void column_axpys(Eigen::MatrixBase<DK>& K, Eigen::Index i, Eigen::Index k0, Eigen::Index k1, Coef&& coef,
+                  double scale) noexcept {
+  if constexpr (DK::RowsAtCompileTime != Eigen::Dynamic) {
+    SplitColumn<DK::RowsAtCompileTime> acc;
+    acc.load(K.col(i));
+    for (Eigen::Index k = k0; k < k1; ++k) acc.add(K.col(k), -coef(k));
+    acc.store(K.col(i), scale);
+  } else {
+    for (Eigen::Index k = k0; k < k1; ++k) K.col(i) += K.col(k) * (-coef(k));
+    K.col(i) *= scale;
+  }
+}
+
+/// Solves V L^T = B for V in place (V holds B on entry), L the lower triangle of `llt`
+/// (cholesky_in_place() or an Eigen LLT's matrixLLT()): V = B L^-T, column i of V from the columns
+/// before it, each accumulated as axpys of whole columns (fixed length at fixed sizes; Eigen's
 /// matrix-right-hand-side triangular solve goes through the GEMM blocking, see product_into()).
+/// With B = P H^T and S = H P H^T + R = L L^T this is the factor of the update P - V V^T.
 /// `inv_diag` receives 1 / L(i, i).
+template <class DK, class DL, class DD>
+void solve_right_lower_transposed(Eigen::MatrixBase<DK>& V, const Eigen::MatrixBase<DL>& llt,
+                                  Eigen::MatrixBase<DD>& inv_diag) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = 1.0 / llt(i, i);
+  for (Eigen::Index i = 0; i < n; ++i)
+    column_axpys(V, i, 0, i, [&](Eigen::Index k) { return llt(i, k); }, inv_diag(i));
+}
+
+/// Solves K S = B for K in place (K holds B on entry), S = L L^T with L the lower triangle of
+/// `llt`: K = B L^-T L^-1, solve_right_lower_transposed() and then K L = (B L^-T) column by
+/// column from the last. `inv_diag` receives 1 / L(i, i).
 template <class DK, class DL, class DD>
 void solve_right_llt(Eigen::MatrixBase<DK>& K, const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DD>& inv_diag) noexcept {
   const Eigen::Index n = llt.rows();
-  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = 1.0 / llt(i, i);
-  // one column: c = (c - sum_k coef(k) K.col(k)) / L(i, i), in a fixed-size accumulator when
-  // the column length is known (dynamic sizes update in place: no allocation in a step)
-  auto column = [&](Eigen::Index i, Eigen::Index k0, Eigen::Index k1, auto coef) {
-    if constexpr (DK::RowsAtCompileTime != Eigen::Dynamic) {
-      SplitColumn<DK::RowsAtCompileTime> acc;
-      acc.load(K.col(i));
-      for (Eigen::Index k = k0; k < k1; ++k) acc.add(K.col(k), -coef(k));
-      acc.store(K.col(i), inv_diag(i));
-    } else {
-      for (Eigen::Index k = k0; k < k1; ++k) K.col(i) += K.col(k) * (-coef(k));
-      K.col(i) *= inv_diag(i);
-    }
-  };
-  // B L^T = K_in  (B = K L): column i of B from the columns before it
-  for (Eigen::Index i = 0; i < n; ++i) column(i, 0, i, [&](Eigen::Index k) { return llt(i, k); });
-  // K L = B: column i of K from the columns after it
-  for (Eigen::Index i = n - 1; i >= 0; --i) column(i, i + 1, n, [&](Eigen::Index k) { return llt(k, i); });
+  solve_right_lower_transposed(K, llt, inv_diag);
+  for (Eigen::Index i = n - 1; i >= 0; --i)
+    column_axpys(K, i, i + 1, n, [&](Eigen::Index k) { return llt(k, i); }, inv_diag(i));
+}
+
+/// Copies the strict lower triangle of a square M onto its upper triangle: M exactly
+/// symmetric, whatever rounding (or fused multiply-adds) made the two triangles differ.
+template <class D>
+void mirror_lower(const Eigen::MatrixBase<D>& M_) noexcept {
+  auto& M = const_cast<Eigen::MatrixBase<D>&>(M_);  // Eigen's idiom for writable block arguments
+  for (Eigen::Index c = 1; c < M.cols(); ++c)
+    for (Eigen::Index i = 0; i < c; ++i) M(i, c) = M(c, i);
+}
+
+/// P = B - V V^T for a symmetric B (n x n) and V (n x m): the lower triangle in two
+/// product_into() blocks, columns [0, j) over all rows and the square [j, n) x [j, n)
+/// (j = n - n/2: 169 of the 225 entries at n = 15, each an m-term sum), then the strict upper
+/// triangle copied from the lower one, so that P is exactly symmetric whatever the compiler
+/// contracts into fused multiply-adds. P must not alias B or V.
+template <class DP, class DB, class DV>
+void symmetric_downdate(const Eigen::MatrixBase<DP>& P_, const Eigen::MatrixBase<DB>& B,
+                        const Eigen::MatrixBase<DV>& V) noexcept {
+  auto& P = const_cast<Eigen::MatrixBase<DP>&>(P_);  // Eigen's idiom for writable block arguments
+  constexpr int N = DV::RowsAtCompileTime;
+  constexpr int J = N == Eigen::Dynamic ? Eigen::Dynamic : N - N / 2;
+  constexpr int NJ = N == Eigen::Dynamic ? Eigen::Dynamic : N / 2;
+  const Eigen::Index n = V.rows(), j = n - n / 2, nj = n / 2;
+  P.template leftCols<J>(j) = B.template leftCols<J>(j);
+  product_into<Accumulate::subtract>(P.template leftCols<J>(j), V, V.template topRows<J>(j).transpose());
+  if (nj > 0) {
+    P.template block<NJ, NJ>(j, j, nj, nj) = B.template block<NJ, NJ>(j, j, nj, nj);
+    const auto Vb = V.template bottomRows<NJ>(nj);
+    product_into<Accumulate::subtract>(P.template block<NJ, NJ>(j, j, nj, nj), Vb, Vb.transpose());
+  }
+  mirror_lower(P);
 }
 
 /// In-place Cholesky factorization A = L L^T of a symmetric matrix (lower triangle read, L
-/// written over it; the upper triangle is left alone). False when A is not numerically positive
-/// definite (a pivot <= 0 or NaN). Column by column (left-looking), each column accumulated as
-/// axpys of whole earlier columns in a fixed-size vector, so rows proceed in parallel: Eigen's
-/// LLT at these sizes runs its blocked GEMV for every column (4,400 instructions for a 12 x 12
-/// factor, about 300 multiply-adds), a scalar loop is bound by the latency of its dot products.
+/// written over it; at fixed sizes the strict upper triangle is overwritten with intermediate
+/// values, so only the lower triangle of the result means anything). False when A is not
+/// numerically positive definite (a pivot <= 0 or NaN). Column by column (left-looking), each
+/// column accumulated as axpys of whole earlier columns in a fixed-size vector, so rows proceed
+/// in parallel: Eigen's LLT at these sizes runs its blocked GEMV for every column (4,400
+/// instructions for a 12 x 12 factor, about 300 multiply-adds), a scalar loop is bound by the
+/// latency of its dot products. The column is stored whole (vector stores): copying only its
+/// rows below the diagonal entry by entry cost a third of the factorization (callgrind).
 template <class D>
 bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
   const Eigen::Index n = A.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
     if constexpr (D::RowsAtCompileTime != Eigen::Dynamic) {
-      // rows above j of acc are never stored (they mix L with the untouched upper triangle)
+      // rows above j of acc mix L with the upper triangle: stored, never read (rows i >= j of
+      // acc combine rows i >= j > k of the earlier columns, all in the lower triangle)
       SplitColumn<D::RowsAtCompileTime> acc;
       acc.load(A.col(j));
       for (Eigen::Index k = 0; k < j; ++k) acc.add(A.col(k), -A(j, k));
       const double d = acc(j);
       if (!(d > 0.0)) return false;
       const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+      acc.store(A.col(j), inv);
       A(j, j) = ljj;
-      for (Eigen::Index i = j + 1; i < n; ++i) A(i, j) = acc(i) * inv;
     } else {
       const Eigen::Index m = n - j;
       for (Eigen::Index k = 0; k < j; ++k) A.col(j).tail(m) += A.col(k).tail(m) * (-A(j, k));
@@ -266,6 +317,23 @@ void forward_substitute(const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DW>&
     w(k) /= llt(k, k);
     w.tail(n - k - 1) -= llt.col(k).tail(n - k - 1) * w(k);
   }
+}
+
+/// v^T v summed in one fixed order (two interleaved partial sums), the same at fixed and
+/// dynamic sizes: Eigen's squaredNorm() reduces fixed- and dynamic-size vectors in different
+/// orders, and the last-bit difference of the innovation statistic, through the forced update's
+/// inflation factor (augmented_kalman.hpp), moved the fixed and dynamic estimates 1e-8 apart
+/// after a state jump of the benchmark data (measured).
+template <class D>
+double sum_of_squares(const Eigen::MatrixBase<D>& v) noexcept {
+  double s0 = 0.0, s1 = 0.0;
+  Eigen::Index i = 0;
+  for (; i + 1 < v.size(); i += 2) {
+    s0 += v(i) * v(i);
+    s1 += v(i + 1) * v(i + 1);
+  }
+  if (i < v.size()) s0 += v(i) * v(i);
+  return s0 + s1;
 }
 
 /// log(2 pi)

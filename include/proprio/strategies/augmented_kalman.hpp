@@ -3,10 +3,10 @@
 //   X_{k+1} = [[A1, Af], [0, I]] X_k + [[Ap], [0]] p_k + w_k,  w ~ N(0, blkdiag(Q_z, C_f))
 //   y_k     = Hx X_k + e_k,  Hx = [[H U_1, 0, 0], [0, H U_1, 0]] (velocity block optional)  (3.12)
 //
-// Update: Joseph form (I - K H) P (I - K H)^T + K R K^T, evaluated as P + N K^T + K N^T with
-// N = K S / 2 - P H^T (S = H P H^T + R): the same matrix for any gain K, so a rounding error in K
-// enters only to second order, and symmetric by construction; P stays symmetric positive
-// definite over long runs (the 10^7-step soak checks it).
+// General update (IMUs masked, or compress_measurement = false): Joseph form
+// (I - K H) P (I - K H)^T + K R K^T, evaluated as P + N K^T + K N^T with N = K S / 2 - P H^T
+// (S = H P H^T + R): the same matrix for any gain K, so a rounding error in K enters only to
+// second order, and exactly symmetric (P^- is made exactly symmetric by the prediction).
 // Fast path (no IMU masked): the measurement is first compressed to its sufficient statistic
 // z_m = (Hc^T R^-1 Hc)^-1 Hc^T R^-1 y of the measured block (Z = [xi'; xi] with rates, xi without),
 // covariance R_c = (Hc^T R^-1 Hc)^-1 (both precomputed). This is the exact same Kalman update
@@ -14,6 +14,12 @@
 // innovation. The innovation statistic is recovered exactly:
 //   nu^T S^-1 nu = nu_c^T S_c^-1 nu_c + |L_w^T y|^2,   L_w L_w^T = R^-1 - R^-1 Hc R_c Hc^T R^-1,
 //   log det S    = log det S_c + log det R - log det R_c.
+// Its covariance update is the optimal-gain form in the Cholesky factor L of S_c:
+// P = P^- - V V^T, V = P^- Hc^T L^-T (update_compressed()), half the work of the Joseph form,
+// the lower triangle computed and mirrored (exactly symmetric). It is not positive definite by
+// construction (neither is the evaluated Joseph form); it agrees with the Joseph update to
+// rounding (tested, also across the forced update after a jump) and P stays symmetric positive
+// definite over long runs (the 10^7-step soak checks it, on this path).
 // Masked IMUs: the general path zeroes their rows of H and the innovation and replaces their block
 // of R by the identity, which is exactly the update with those rows removed.
 // Outliers: chi-square gate on nu^T S^-1 nu (dof = active rows); a rejected sample keeps the
@@ -188,16 +194,17 @@ class AugmentedKalmanCore {
     // Compression of the full measurement to its sufficient statistic (see header comment).
     CompressedMeasurement<NY, NC, NW> cm;
     if (Status st = cm.init(R_, Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok) return status_ = st;
-    Rc_ = cm.Rc; Cc_ = cm.Cc; LwT_ = cm.LwT; logdet_offset_ = cm.logdet_offset;
-    const Eigen::Index nw = ny_ - nc_;
+    Rc_ = cm.Rc; logdet_offset_ = cm.logdet_offset;
+    CL_.resize(ny_, ny_);
+    CL_ << cm.Cc, cm.LwT;
 
     gate_.resize(ny_ + 1);
     for (int d = 0; d <= ny_; ++d) gate_(d) = chi_square_quantile(d, o.gate_probability);
 
     // Workspaces sized once, so that the dynamic-size path never allocates in a step.
-    Xp_.resize(x_); Pp_.resize(x_, x_); FP_.resize(x_, x_); Y_.resize(r_, x_); Yc_.resize(x_, r_); tv_.resize(r_); T1_.resize(z_, z_); T2_.resize(z_, q_); tz_.resize(z_);
-    zm_.resize(nc_); nuc_.resize(nc_); wc_.resize(nc_); Sc_.resize(nc_, nc_); Lc_.resize(nc_, nc_);
-    Kc_.resize(x_, nc_); dc_.resize(nc_); Wc_.resize(x_, nc_); Pn_.resize(x_, x_); res_.resize(nw);
+    Xp_.resize(x_); Pp_.resize(x_, x_); Y_.resize(r_, x_); W_pmi_.resize(r_, r_); Z_pmi_.resize(r_, r_); tv_.resize(r_); T1_.resize(z_, z_); T2_.resize(z_, q_); tz_.resize(z_);
+    zm_.resize(ny_); nuc_.resize(nc_); wc_.resize(nc_); Lc_.resize(nc_, nc_);
+    Vc_.resize(x_, nc_); dc_.resize(nc_); Pn_.resize(x_, x_);
     Hm_.resize(ny_, z_); Rm_.resize(ny_, ny_); nu_.resize(ny_); w_.resize(ny_); PHt_.resize(x_, ny_);
     S_.resize(ny_, ny_); L_.resize(ny_, ny_); K_.resize(x_, ny_); d_.resize(ny_); W_.resize(x_, ny_);
     out_.resize(U1_out_.rows());
@@ -227,7 +234,7 @@ class AugmentedKalmanCore {
     Status st;
     if (active == 0) {
       X_ = Xp_;
-      P_ = 0.5 * (Pp_ + Pp_.transpose());
+      P_ = Pp_;
       st = Status::predict_only;
     } else if (!mask.any() && opt_.compress_measurement) {
       st = update_compressed(y);
@@ -313,13 +320,18 @@ class AugmentedKalmanCore {
     Pp_.template block<Z, Q>(0, z_, z_, q_) = T2_;
     Pp_.template block<Q, Z>(z_, 0, q_, z_) = T2_.transpose();
     Pp_.template block<Q, Q>(z_, z_, q_, q_) = Pff + Cf_;
+    mirror_lower(Pp_);  // exactly symmetric P^- for both updates (predict_pmi() too)
   }
 
   /// The prediction with the PMI structure (pmi_structured()): with C = [A11, A12, Bf] (the
-  /// velocity row of F), F = D + J C, D = [[0, 0, 0], [h I, I, 0], [0, 0, I]], J = [I; h I; 0], so
-  /// F P F^T = (F P) D^T + ((F P) C^T) J^T with F P = [C P; P_xi + h (P_xi' + C P); P_f]:
-  /// two r-by-x-by-x products (2 r x^2 multiply-adds) instead of the 2 (2r)^2 x of the blockwise
-  /// generic form (r = 6, q = 3: 2,700 against 4,860).
+  /// velocity row of F), F = D + J C, D = [[0, 0, 0], [h I, I, 0], [0, 0, I]], J = [I; h I; 0].
+  /// With Y = C P (r x x) and W = C P C^T = Y C^T (r x r), by blocks of [xi'; xi; f] = [v; x; f]:
+  ///   P^-_vv = W,   P^-_vx = Y_x + h (Y_v + W),   P^-_vf = Y_f,
+  ///   P^-_xx = P_xx + h (P_vx + P_xv) + h^2 P_vv + h (Z + Z^T) + h^2 W,  Z = h Y_v + Y_x,
+  ///   P^-_xf = P_xf + h (P_vf + Y_f),   P^-_ff = P_ff   (+ blkdiag(Q_z, C_f)),
+  /// only the lower triangle assembled and mirrored (P^- exactly symmetric): r x^2 + r^2 x
+  /// multiply-adds (r = 6, q = 3: 1,890) against the 2 r x^2 of (F P) D^T + ((F P) C^T) J^T
+  /// (2,700) and the 2 (2r)^2 x of the blockwise generic form (4,860).
   template <class DP>
   void predict_pmi(const Eigen::MatrixBase<DP>& pr) noexcept {
     const auto v = X_.template segment<R>(0, r_);
@@ -328,16 +340,29 @@ class AugmentedKalmanCore {
     Xp_.template segment<R>(r_, r_) = X_.template segment<R>(r_, r_) + h_ * (v + tv_);
     Xp_.template segment<R>(0, r_) = tv_;
     Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
-    product_into<Accumulate::assign>(Y_, C_, P_);  // C P
-    FP_.template middleRows<R>(0, r_) = Y_;
-    FP_.template middleRows<R>(r_, r_) = P_.template middleRows<R>(r_, r_) + h_ * (P_.template middleRows<R>(0, r_) + Y_);
-    FP_.template middleRows<Q>(z_, q_) = P_.template middleRows<Q>(z_, q_);
-    product_into<Accumulate::assign>(Yc_, FP_, C_.transpose());  // (F P) C^T
-    Pp_.template middleCols<R>(0, r_) = Yc_;
-    Pp_.template middleCols<R>(r_, r_) = FP_.template middleCols<R>(r_, r_) + h_ * (FP_.template middleCols<R>(0, r_) + Yc_);
-    Pp_.template middleCols<Q>(z_, q_) = FP_.template middleCols<Q>(z_, q_);
-    Pp_.template block<Z, Z>(0, 0, z_, z_) += Qz_;
-    Pp_.template block<Q, Q>(z_, z_, q_, q_) += Cf_;
+    product_into<Accumulate::assign>(Y_, C_, P_);               // C P
+    product_into<Accumulate::assign>(W_pmi_, Y_, C_.transpose());  // C P C^T
+    const auto Yv = Y_.template middleCols<R>(0, r_);
+    const auto Yx = Y_.template middleCols<R>(r_, r_);
+    const auto Yf = Y_.template middleCols<Q>(z_, q_);
+    const auto Pvv = P_.template block<R, R>(0, 0, r_, r_);
+    const auto Pxv = P_.template block<R, R>(r_, 0, r_, r_);
+    const auto Pxx = P_.template block<R, R>(r_, r_, r_, r_);
+    const auto Pfv = P_.template block<Q, R>(z_, 0, q_, r_);
+    const auto Pfx = P_.template block<Q, R>(z_, r_, q_, r_);
+    const auto Qvv = Qz_.template block<R, R>(0, 0, r_, r_);
+    const auto Qxv = Qz_.template block<R, R>(r_, 0, r_, r_);
+    const auto Qxx = Qz_.template block<R, R>(r_, r_, r_, r_);
+    Z_pmi_ = h_ * Yv + Yx;
+    const double h2 = h_ * h_;
+    Pp_.template block<R, R>(0, 0, r_, r_) = W_pmi_ + Qvv;
+    Pp_.template block<R, R>(r_, 0, r_, r_) = (Z_pmi_ + h_ * W_pmi_).transpose() + Qxv;
+    Pp_.template block<R, R>(r_, r_, r_, r_) =
+        Pxx + h_ * (Pxv + Pxv.transpose()) + h2 * Pvv + h_ * (Z_pmi_ + Z_pmi_.transpose()) + h2 * W_pmi_ + Qxx;
+    Pp_.template block<Q, R>(z_, 0, q_, r_) = Yf.transpose();
+    Pp_.template block<Q, R>(z_, r_, q_, r_) = Pfx + h_ * (Pfv + Yf.transpose());
+    Pp_.template block<Q, Q>(z_, z_, q_, q_) = P_.template block<Q, Q>(z_, z_, q_, q_) + Cf_;
+    mirror_lower(Pp_);
   }
 
   bool gate_enabled() const noexcept { return opt_.gate_probability < 1.0; }
@@ -369,16 +394,23 @@ class AugmentedKalmanCore {
 
   template <class DY>
   Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
-    product_into<Accumulate::assign>(zm_, Cc_, y);
-    nuc_ = zm_ - Xp_.template segment<NC>(c0_, nc_);
-    Sc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
-    Lc_ = Sc_;
-    if (!cholesky_in_place(Lc_)) return Status::numerical_failure;
-    if (gate_enabled() || opt_.compute_likelihood) {
+    // z_m = C_c y, and with the gate L_w^T y below it (one product over the stacked rows)
+    const bool statistic = gate_enabled() || opt_.compute_likelihood;
+    if (statistic) product_into<Accumulate::assign>(zm_, CL_, y);
+    else product_into<Accumulate::assign>(zm_.template head<NC>(nc_), CL_.template topRows<NC>(nc_), y);
+    nuc_ = zm_.template head<NC>(nc_) - Xp_.template segment<NC>(c0_, nc_);
+    // S_c = Hc P^- Hc^T + R_c = L L^T (Hc selects the entries c0..c0+nc of X), w = L^-1 nu_c
+    auto factor = [&] {
+      Lc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
+      if (!cholesky_in_place(Lc_)) return false;
       wc_ = nuc_;
       forward_substitute(Lc_, wc_);
-      product_into<Accumulate::assign>(res_, LwT_, y);
-      nis_ = wc_.squaredNorm() + res_.squaredNorm();
+      return true;
+    };
+    if (!factor()) return Status::numerical_failure;
+    if (statistic) {
+      const double in_range = sum_of_squares(wc_);
+      nis_ = in_range + sum_of_squares(zm_.template segment<NW>(nc_, ny_ - nc_));
       if (opt_.compute_likelihood) {
         double logdet = logdet_offset_;
         for (int i = 0; i < nc_; ++i) logdet += 2.0 * std::log(Lc_(i, i));
@@ -386,31 +418,23 @@ class AugmentedKalmanCore {
       }
       if (gate(ny_)) {
         X_ = Xp_;
-        P_ = 0.5 * (Pp_ + Pp_.transpose());
+        P_ = Pp_;
         return Status::outlier_rejected;
       }
-      if (inflate_if_forced(wc_.squaredNorm() / nc_)) {
-        Sc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
-        Lc_ = Sc_;
-        if (!cholesky_in_place(Lc_)) return Status::numerical_failure;
-      }
+      if (inflate_if_forced(in_range / nc_) && !factor()) return Status::numerical_failure;
     }
-    // K = G S_c^-1, G = P^- Hc^T (Hc selects the entries c0..c0+nc of X, so G is a block of P^-).
-    const auto G = Pp_.template block<X, NC>(0, c0_, x_, nc_);
-    Kc_ = G;
-    solve_right_llt(Kc_, Lc_, dc_);
+    // The optimal-gain update in the Cholesky factor of S_c: with G = P^- Hc^T (a block of P^-)
+    // and V = G L^-T, K = V L^-1, so
+    //   X = X^- + K nu_c = X^- + V w,   P = P^- - K S_c K^T = P^- - V V^T,
+    // one triangular solve of G (x nc^2 / 2 multiply-adds) and the lower triangle of V V^T
+    // (about x^2 nc / 2) instead of the gain's two triangular solves, K S_c and the full
+    // N K^T of the Joseph form (general update): 3,300 against 6,800 multiply-adds at r = 6,
+    // two IMUs. Same matrix to rounding (tested against the Joseph update of update_general()).
+    Vc_ = Pp_.template block<X, NC>(0, c0_, x_, nc_);
+    solve_right_lower_transposed(Vc_, Lc_, dc_);
     X_ = Xp_;
-    product_into<Accumulate::add>(X_, Kc_, nuc_);
-    // Joseph form (I - K Hc) P (I - K Hc)^T + K R_c K^T, expanded (S_c = Hc P Hc^T + R_c):
-    //   P - K G^T - G K^T + K S_c K^T = P + N K^T + K N^T,  N = K S_c / 2 - G,
-    // an identity for any K, so a rounding error dK in the gain enters only as dK S_c dK^T (the
-    // point of the Joseph form); one x-by-nc-by-x product, and symmetric by construction.
-    Wc_ = -G;
-    product_into<Accumulate::add>(Wc_, Kc_, 0.5 * Sc_);
-    product_into<Accumulate::assign>(Pn_, Wc_, Kc_.transpose());
-    // (P^- itself is symmetric only to rounding: its symmetric part, so that P stays exactly
-    // symmetric and no asymmetry accumulates over the steps)
-    P_ = 0.5 * (Pp_ + Pp_.transpose()) + Pn_ + Pn_.transpose();
+    product_into<Accumulate::add>(X_, Vc_, wc_);
+    symmetric_downdate(P_, Pp_, Vc_);
     return Status::ok;
   }
 
@@ -439,7 +463,7 @@ class AugmentedKalmanCore {
     if (gate_enabled() || opt_.compute_likelihood) {
       w_ = nu_;
       forward_substitute(L_, w_);
-      nis_ = w_.squaredNorm();
+      nis_ = sum_of_squares(w_);
       if (opt_.compute_likelihood) {
         double logdet = 0.0;
         for (int i = 0; i < ny_; ++i) logdet += 2.0 * std::log(L_(i, i));
@@ -447,7 +471,7 @@ class AugmentedKalmanCore {
       }
       if (gate(active)) {
         X_ = Xp_;
-        P_ = 0.5 * (Pp_ + Pp_.transpose());
+        P_ = Pp_;
         return Status::outlier_rejected;
       }
       if (inflate_if_forced(nis_ / active)) {
@@ -466,7 +490,9 @@ class AugmentedKalmanCore {
     W_ = -PHt_;
     product_into<Accumulate::add>(W_, K_, 0.5 * S_);
     product_into<Accumulate::assign>(Pn_, W_, K_.transpose());
-    P_ = 0.5 * (Pp_ + Pp_.transpose()) + Pn_ + Pn_.transpose();
+    // exactly symmetric: P^- is (predict()), and Pn + Pn^T summed first is (Pp + Pn) + Pn^T
+    // would round entries (i, j) and (j, i) in different orders
+    P_ = Pp_ + (Pn_ + Pn_.transpose());
     return Status::ok;
   }
 
@@ -487,8 +513,7 @@ class AugmentedKalmanCore {
   Mat<R, P> Bp_;
   Mat<NY, Z> Hz_;
   Mat<NC, NC> Rc_;
-  Mat<NC, NY> Cc_;
-  Mat<NW, NY> LwT_;
+  Mat<NY, NY> CL_;  // [C_c; L_w^T]: z_m and the out-of-range residual in one product
   double logdet_offset_ = 0.0;
   Vec<NT> gate_;
   // state
@@ -500,19 +525,18 @@ class AugmentedKalmanCore {
   double nis_ = 0.0, loglik_ = 0.0;
   // workspaces
   Vec<X> Xp_;
-  Mat<X, X> Pp_, Pn_, FP_;
+  Mat<X, X> Pp_, Pn_;
   Mat<R, X> Y_;
-  Mat<X, R> Yc_;
+  Mat<R, R> W_pmi_, Z_pmi_;
   Vec<R> tv_;
   Mat<Z, Z> T1_;
   Mat<Z, Q> T2_;
   Vec<Z> tz_;
-  Vec<NC> zm_, nuc_, wc_;
-  Mat<NC, NC> Sc_;
-  Mat<NC, NC> Lc_;  // Cholesky factor of Sc_ (lower triangle)
-  Mat<X, NC> Kc_, Wc_;
+  Vec<NY> zm_;  // [z_m; L_w^T y]
+  Vec<NC> nuc_, wc_;
+  Mat<NC, NC> Lc_;  // Cholesky factor of S_c (lower triangle)
+  Mat<X, NC> Vc_;   // G L^-T (update_compressed())
   Vec<NC> dc_;
-  Vec<NW> res_;
   Mat<NY, Z> Hm_;
   Mat<NY, NY> Rm_, S_;
   Vec<NY> nu_, w_;

@@ -8,7 +8,8 @@
 // Fast path (no IMU masked): the measurement compression of augmented_kalman.hpp, K y = K_c z_m
 // with z_m = C_c y and K_c = P^- Hc^T (Hc P^- Hc^T + R_c)^-1, the same gain on the 2r-row
 // sufficient statistic; the innovation statistic nu_c^T S_c^-1 nu_c + |L_w^T y|^2 is exact too.
-// At r = 6, two IMUs that is ~850 instead of ~1,400 multiply-adds per step (the DARE is the same).
+// The step whitens with constant matrices (L_c^-1 and [L_c^-1 C_c; L_w^T], precomputed), so no
+// triangular substitution is left in it (update_compressed()); the DARE is the same.
 // Gate: a persistent change (max_consecutive_rejections in a row) opens it until a sample
 // passes again (see gate()).
 // Masked IMUs: their innovation rows are zeroed (the full-set gain is then not optimal for the
@@ -152,14 +153,20 @@ class SteadyStateKalmanCore {
     CompressedMeasurement<NY, NC, NW> cm;
     if (Status st = cm.init(Mat<NY, NY>(n.R()), Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok)
       return status_ = st;
-    Cc_ = cm.Cc; LwT_ = cm.LwT;
     const Eigen::MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + Eigen::MatrixXd(cm.Rc);
     Eigen::LLT<Eigen::MatrixXd> cllt(Sc);
     if (cllt.info() != Eigen::Success) return status_ = Status::numerical_failure;
-    Kc_ = cllt.solve(dare_.P_prior.middleCols(c0_, nc_).transpose()).transpose();
-    Lc_ = cllt.matrixL();
+    // The step whitens with constant matrices (update_compressed()): L_c^-1, [L_c^-1 C_c; L_w^T]
+    // and K_c L_c, so that no triangular substitution (a chain of dependent divisions) is left.
+    const Eigen::MatrixXd Kc = cllt.solve(dare_.P_prior.middleCols(c0_, nc_).transpose()).transpose();
+    const Eigen::MatrixXd Lc = cllt.matrixL();
+    const Eigen::MatrixXd Lci = Lc.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nc_, nc_));
+    Lci_ = Lci;
+    CL_.resize(ny_, ny_);
+    CL_ << Lci * cm.Cc, cm.LwT;
+    Kw_ = Kc * Lc;
     Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
-    zm_.resize(nc_); nuc_.resize(nc_); wc_.resize(nc_); res_.resize(ny_ - nc_);
+    wz_.resize(ny_);
     reset();
     return status_ = Status::ok;
   }
@@ -201,7 +208,7 @@ class SteadyStateKalmanCore {
     }
     if (gate_or_likelihood()) {
       product_into<Accumulate::assign>(w_, Linv_, nu_);
-      if (gate(w_.squaredNorm(), mask.any() ? active : ny_)) return Status::outlier_rejected;
+      if (gate(sum_of_squares(w_), mask.any() ? active : ny_)) return Status::outlier_rejected;
     }
     X_ = Xp_;
     product_into<Accumulate::add>(X_, K_, nu_);
@@ -271,16 +278,16 @@ class SteadyStateKalmanCore {
 
   template <class DY>
   Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
-    product_into<Accumulate::assign>(zm_, Cc_, y);
-    nuc_ = zm_ - Xp_.template segment<NC>(c0_, nc_);
-    if (gate_or_likelihood()) {
-      product_into<Accumulate::assign>(res_, LwT_, y);
-      wc_ = nuc_;
-      forward_substitute(Lc_, wc_);
-      if (gate(wc_.squaredNorm() + res_.squaredNorm(), ny_)) return Status::outlier_rejected;
-    }
+    // Whitened innovation w = [L_c^-1 (z_m - Hc X^-); L_w^T y] = [L_c^-1 C_c; L_w^T] y -
+    // [L_c^-1 Hc X^-; 0], nu^T S^-1 nu = |w|^2 (header comment), and X = X^- + (K_c L_c) w_c:
+    // 1,100 multiply-adds as constant-matrix products, no substitution.
+    auto wc = wz_.template head<NC>(nc_);
+    if (gate_or_likelihood()) product_into<Accumulate::assign>(wz_, CL_, y);
+    else product_into<Accumulate::assign>(wc, CL_.template topRows<NC>(nc_), y);
+    product_into<Accumulate::subtract>(wc, Lci_, Xp_.template segment<NC>(c0_, nc_));
+    if (gate_or_likelihood() && gate(sum_of_squares(wz_), ny_)) return Status::outlier_rejected;
     X_ = Xp_;
-    product_into<Accumulate::add>(X_, Kc_, nuc_);
+    product_into<Accumulate::add>(X_, Kw_, wc);
     return Status::ok;
   }
 
@@ -297,12 +304,10 @@ class SteadyStateKalmanCore {
   Mat<X, X> P_;
   Mat<NY, NY> Linv_;
   int nc_ = 0, c0_ = 0;
-  Mat<NC, NY> Cc_;
-  Mat<NW, NY> LwT_;
-  Mat<X, NC> Kc_;
-  Mat<NC, NC> Lc_;
-  Vec<NC> zm_, nuc_, wc_;
-  Vec<NW> res_;
+  Mat<NY, NY> CL_;   // [L_c^-1 C_c; L_w^T]
+  Mat<NC, NC> Lci_;  // L_c^-1
+  Mat<X, NC> Kw_;    // K_c L_c
+  Vec<NY> wz_;       // whitened innovation (update_compressed())
   double logdetS_ = 0.0;
   Vec<NT> gate_;
   DareSolution dare_;
