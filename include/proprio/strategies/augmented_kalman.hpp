@@ -18,8 +18,9 @@
 // P = P^- - V V^T, V = P^- Hc^T L^-T (update_compressed()), half the work of the Joseph form,
 // the lower triangle computed and mirrored (exactly symmetric). It is not positive definite by
 // construction (neither is the evaluated Joseph form); it agrees with the Joseph update to
-// rounding (tested, also across the forced update after a jump) and P stays symmetric positive
-// definite over long runs (the 10^7-step soak checks it, on this path).
+// rounding (tested, also across the forced update after a jump); that P stays symmetric positive
+// definite over long runs is what the soak tests check on this path (10^5 steps by default,
+// 10^7 in online_soak_long_test).
 // Masked IMUs: the general path zeroes their rows of H and the innovation and replaces their block
 // of R by the identity, which is exactly the update with those rows removed.
 // Outliers: chi-square gate on nu^T S^-1 nu (dof = active rows); a rejected sample keeps the
