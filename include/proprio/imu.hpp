@@ -7,7 +7,7 @@
 // to first order; the model H x is linear in the plate's rotation, and theta x p is what it
 // predicts to second order in theta, (R - I) p only to first. The difference matters most for
 // the rates: w x dR p differs from theta' x p by O(|theta| |w| |p|), which for a PneuNet bent by
-// 0.1-0.2 rad was 8 times the gyro noise (docs/demo.md, IMU consistency).
+// 0.1-0.2 rad was 8 times the generator's rate-noise sigma (docs/demo.md, IMU consistency).
 //
 // Orientation: a complementary filter on the unit quaternion (Mahony's, proportional term):
 // the gyro is integrated exactly over each sample (q <- q * exp(omega dt / 2)), then the tilt is
