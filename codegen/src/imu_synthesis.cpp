@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "proprio/codegen/error.hpp"
+#include "geometry_detail.hpp"
 
 namespace proprio::codegen {
 
@@ -59,10 +60,7 @@ PlateMotion plate_motion(const FemModel& model, const ImuPlate& plate, const Eig
   Eigen::Matrix<double, 9, 1> b;
   const Eigen::Vector3d vbar = vel.rowwise().mean();
   for (int t = 0; t < 3; ++t) {
-    const Eigen::Vector3d q = Q.col(t);
-    Eigen::Matrix3d S;
-    S << 0, -q.z(), q.y(), q.z(), 0, -q.x(), -q.y(), q.x(), 0;
-    A.block<3, 3>(3 * t, 0) = -S;
+    A.block<3, 3>(3 * t, 0) = -detail::cross_matrix(Q.col(t));
     b.segment<3>(3 * t) = vel.col(t) - vbar;
   }
   m.omega = A.colPivHouseholderQr().solve(b);

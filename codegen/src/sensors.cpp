@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "proprio/codegen/error.hpp"
+#include "geometry_detail.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -116,11 +117,7 @@ Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate) {
   // rigid rotations are kept exactly), oblique in D's Euclidean metric: a plate's strain moves
   // the fitted rotation the way it moves Kabsch's, which is what makes H v agree with the gyro
   // (docs/demo.md, IMU consistency).
-  auto skew = [](const Eigen::Vector3d& v) {
-    Eigen::Matrix3d S;
-    S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-    return S;
-  };
+  using detail::cross_matrix;
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   Eigen::Matrix<double, 9, 6> E;  // node displacements about the centroid from D
   E << 2 * I, I, -I, I, -I, -2 * I;
@@ -130,9 +127,9 @@ Eigen::Matrix<double, 6, 6> rigid_projector(const ImuPlate& plate) {
   const Eigen::Matrix<double, 9, 1> c = E * p;  // rest nodes about the centroid
   Eigen::Matrix<double, 9, 3> B;
   Eigen::Matrix<double, 6, 3> A;
-  for (int t = 0; t < 3; ++t) B.middleRows<3>(3 * t) = -skew(c.segment<3>(3 * t));
-  A.topRows<3>() = -skew(plate.p_ij);
-  A.bottomRows<3>() = -skew(plate.p_jk);
+  for (int t = 0; t < 3; ++t) B.middleRows<3>(3 * t) = -cross_matrix(c.segment<3>(3 * t));
+  A.topRows<3>() = -cross_matrix(plate.p_ij);
+  A.bottomRows<3>() = -cross_matrix(plate.p_jk);
   // The plate's nodes are non-collinear (make_plate), so G is positive definite.
   const Eigen::Matrix3d G = B.transpose() * B;
   return A * G.ldlt().solve(B.transpose() * E);
