@@ -118,6 +118,47 @@ TEST(StaticLeastSquares, IdentificationScoreUsesTheSensorSetsStaticResponse) {
   EXPECT_LT(given.last_log_likelihood(), -1e3);
 }
 
+// The force prior (identification_force_sigma): -1/2 y_d^T (R_d + sigma_f^2 Psi Psi^T)^-1 y_d,
+// and of two sensor sets whose responses differ only in scale the one needing the smaller force
+// scores higher, where the plain likelihood ratio cannot tell them apart.
+struct CImusStiffer : CImus {
+  static Eigen::Matrix<double, 12, 3> static_response() { return CImusWithResponse::static_response() / 50.0; }
+};
+
+TEST(StaticLeastSquares, ForcePriorPrefersTheCaseThatNeedsThePlausibleForce) {
+  const double sigma_f = 0.1;
+  StaticLeastSquaresOptions o;
+  o.compute_likelihood = true;
+  StaticLeastSquaresOptions op = o;
+  op.identification_force_sigma = sigma_f;
+  Estimator<Chain1, CImusWithResponse, CNoise, strategies::StaticLeastSquares> plain(chain_noise(), o), prior(chain_noise(), op);
+  Estimator<Chain1, CImusStiffer, CNoise, strategies::StaticLeastSquares> plain_stiff(chain_noise(), o), prior_stiff(chain_noise(), op);
+  ASSERT_EQ(prior.status(), Status::ok);
+  ASSERT_EQ(prior_stiff.status(), Status::ok);
+  // a random y_d: the score is the marginal's quadratic form (a dense solve)
+  Vec<24> y = random_matrix(24, 1, 31) * 1e-4;
+  const Eigen::MatrixXd Rd = chain_noise().R().bottomRightCorner(12, 12);
+  const Eigen::MatrixXd psi = CImusWithResponse::static_response();
+  const Eigen::VectorXd yd = y.tail<12>();
+  const double expected = -0.5 * yd.dot((Rd + sigma_f * sigma_f * psi * psi.transpose()).ldlt().solve(yd));
+  ASSERT_EQ(prior.step(y), Status::ok);
+  EXPECT_NEAR(prior.last_log_likelihood(), expected, 1e-9 * std::abs(expected));
+  // y_d = Psi f with |f| = sigma_f / 5: both hypotheses explain it exactly; the stiffer one
+  // needs 50 f, i.e. 10 sigma_f
+  const Eigen::Vector3d f = sigma_f / 5.0 * Eigen::Vector3d(0.6, -0.48, 0.64);
+  y << Eigen::VectorXd::Zero(12), psi * f;
+  for (auto* e : {&plain, &prior}) ASSERT_EQ(e->step(y), Status::ok);
+  for (auto* e : {&plain_stiff, &prior_stiff}) ASSERT_EQ(e->step(y), Status::ok);
+  EXPECT_NEAR(plain.last_log_likelihood(), plain_stiff.last_log_likelihood(), 1e-6) << "no prior: indistinguishable";
+  EXPECT_NEAR(prior.last_log_likelihood(), -0.5 * f.squaredNorm() / (sigma_f * sigma_f), 0.01);
+  EXPECT_NEAR(prior_stiff.last_log_likelihood(), -0.5 * (50.0 * f).squaredNorm() / (sigma_f * sigma_f), 0.5);
+  // sigma_f must be positive (infinity: no prior)
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    op.identification_force_sigma = bad;
+    EXPECT_EQ(CLS(chain_noise(), op).status(), Status::invalid_argument) << bad;
+  }
+}
+
 TEST(MomentumObserver, ConvergesToConstantLoad) {
   using ON = NoiseFor<Oscillator, OscillatorImus>;
   using MO = Estimator<Oscillator, OscillatorImus, ON, strategies::MomentumObserver>;

@@ -18,13 +18,26 @@
 // the R^-1-orthogonal residual of y_d off the case's disturbance space (one constant matrix;
 // W^+ by complete orthogonal decomposition, so a force direction the sensors barely see does not
 // blow it up). Every case leaves nd - rank(Psi) residual dimensions, so the scores compare.
+// With a force prior f ~ N(0, sigma_f^2 I) (Options::identification_force_sigma) the score is
+// the same minimum with the force's cost added:
+//   -1/2 min_f (|y_d - Psi f|^2_{R^-1} + |f|^2 / sigma_f^2) = -1/2 y_d^T (R_d + sigma_f^2 Psi Psi^T)^-1 y_d
+//   = -1/2 |(I + U diag((1 + sigma_f^2 s_i^2)^-1/2 - 1) U^T) L^-1 y_d|^2,   W = U S V^T,
+// still one constant matrix, and sigma_f -> infinity gives the projection above. Two cases whose
+// responses differ only in scale (a cantilever turns every IMU beyond a load at a alike for any
+// a, with a force ~ 1/a^2: docs/demo.md) have equal likelihood ratios; the prior
+// prefers the one that needs the plausible force. The log-determinant of the marginal likelihood
+// is left out on purpose: it would favour the stiffer case on every sample by a constant
+// that has nothing to do with the data.
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "proprio/detail/common.hpp"
 #include "proprio/model.hpp"
@@ -37,6 +50,10 @@ namespace proprio {
 struct StaticLeastSquaresOptions {
   double lambda = 0.0;              ///< energy-cost gain lambda_e of (3.3); 0 = plain weighted LS
   bool compute_likelihood = false;  ///< projection residual per step (switching bank)
+  /// Identification score only: the contact force's prior standard deviation sigma_f (N, each
+  /// force-basis component); infinity (the default) = no prior, the plain likelihood ratio.
+  /// Give it a few times the largest force expected, header comment.
+  double identification_force_sigma = std::numeric_limits<double>::infinity();
 };
 
 namespace detail {
@@ -59,7 +76,7 @@ class StaticLeastSquaresCore {
     r_ = m.r(); q_ = m.q(); p_ = m.p();
     lay_ = s.layout(); ny_ = lay_.rows(); nd_ = 6 * lay_.imus;
     if (n.R().rows() != ny_) return status_ = Status::size_mismatch;
-    if (!(o.lambda >= 0.0)) return status_ = Status::invalid_argument;
+    if (!(o.lambda >= 0.0) || !(o.identification_force_sigma > 0.0)) return status_ = Status::invalid_argument;
     opt_ = o;
     HU1_ = s.HU1; Kr_ = m.Kr; Gf_ = m.projection_gain; U1_out_ = m.U1_out; Phi_out_ = m.Phi_out;
     Rd_ = n.R().block(lay_.displacement_row(0), lay_.displacement_row(0), nd_, nd_);
@@ -82,8 +99,15 @@ class StaticLeastSquaresCore {
     Eigen::LLT<Eigen::MatrixXd> rl(Rdd);
     const Eigen::MatrixXd Linv = Eigen::MatrixXd(rl.matrixL()).triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nd_, nd_));
     const Eigen::MatrixXd W = Linv * psi;
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(W);
-    Pres_ = Linv - W * cod.solve(Linv);
+    if (std::isinf(o.identification_force_sigma)) {
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(W);
+      Pres_ = Linv - W * cod.solve(Linv);
+    } else {
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(W, Eigen::ComputeThinU);
+      const Eigen::ArrayXd s2 = (o.identification_force_sigma * svd.singularValues().array()).square();
+      const Eigen::MatrixXd& U = svd.matrixU();
+      Pres_ = Linv + U * ((1.0 + s2).rsqrt() - 1.0).matrix().asDiagonal() * (U.transpose() * Linv);
+    }
     xi_.setZero(r_); xid_.setZero(r_); f_.setZero(q_); res_.setZero(nd_); yd_.setZero(nd_);
     W_.resize(nd_, nd_); if constexpr (ND == Eigen::Dynamic) wllt_ = Eigen::LLT<Mat<ND, ND>>(nd_); HtW_.resize(r_, nd_); A_.resize(r_, r_); if constexpr (R == Eigen::Dynamic) llt_ = Eigen::LLT<Mat<R, R>>(r_);
     rhs_.resize(r_); out_.resize(U1_out_.rows());
