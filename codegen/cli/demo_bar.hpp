@@ -21,6 +21,13 @@ inline constexpr double kForceCutoffHz = 0.15;
 inline constexpr double kMovingMeanOverRms = 3.0;
 inline constexpr double kMovingRmsFraction = 0.03;
 inline constexpr double kMovingTaperS = 1.0;
+// The identification score's force prior (StaticLeastSquaresOptions::identification_force_sigma)
+// in units of the moving force's random-part RMS: 30, about 10x the mean force (kMovingMeanOverRms).
+// Chosen on the noise-free per-sample leads of the true case over every other, from the generated
+// static responses (docs/demo.md), not on the record: of 10, 30 and 100x, 30x has the largest
+// smallest lead over the segments past the first IMU (seg3-seg9); 10x puts seg4 ahead of a load
+// on seg3.
+inline constexpr double kMovingForcePrior = 30.0;
 
 /// Random force amplitude (RMS per component) that bends the bar's tip by `fraction` of its
 /// length in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).

@@ -15,11 +15,15 @@ namespace fs = std::filesystem;
 
 // Bounds for the quick run (2 s bar, 1 s PneuNet records), 2-4x the values measured on this
 // machine (docs/demo.md, "What the test checks"): bar shape 0.023, force 0.095; moving contact
-// identification 0.79; PneuNet shape 0.038, tip force 0.23. A filter without its measurement
-// update leaves the force at zero (error 1); a bank that never leaves its initial case scores 0.5.
+// identification 0.87 (0.98 after half the landing), force 0.12; PneuNet shape 0.038, tip force
+// 0.23. A filter without its measurement update leaves the force at zero (error 1); a bank that
+// never leaves its initial case scores 0.5; without the score's force prior the bank identified
+// 0.70 of the quick record, and reads a load near the clamp with a many times larger force.
 constexpr double kBarShapeBound = 0.08;
 constexpr double kBarForceBound = 0.25;
-constexpr double kMovingAccuracyBound = 0.65;
+constexpr double kMovingAccuracyBound = 0.75;
+constexpr double kMovingAfterLandingBound = 0.9;
+constexpr double kMovingForceBound = 0.5;
 constexpr double kPneuNetShapeBound = 0.10;
 constexpr double kPneuNetForceBound = 0.5;
 
@@ -80,6 +84,8 @@ TEST(Demo, BarStaticEstimatorRecoversShapeAndForce) {
 TEST(Demo, MovingContactIsIdentified) {
   const nlohmann::json& s = study("bar_moving_contact");
   EXPECT_GT(s.at("case_identification_accuracy").get<double>(), kMovingAccuracyBound);
+  EXPECT_GT(s.at("case_identification_accuracy_after_landing").get<double>(), kMovingAfterLandingBound);
+  EXPECT_LT(s.at("force_rel_rms_error").at("total").get<double>(), kMovingForceBound);
   EXPECT_GE(s.at("contact_changes").get<int>(), 1);
 }
 
