@@ -28,6 +28,20 @@ using Observer = Estimator<Model, Sensors, Noise, strategies::MomentumObserver>;
 // 12-bit ADC: ~10 Pa quantisation, with electrical noise): our assumption, docs/demo.md.
 constexpr double kPressureNoisePa = 50.0;
 
+/// The pressure readings' noise carried into the process noise: the prediction Z_{k+1} = A1 Z_k +
+/// Af f_k + Ap p_k (MATH.md §4) is fed the read pressures p_k + e_k, e_k ~ N(0, sigma^2 I) white,
+/// so its error gains Ap e_k: Q_z += sigma^2 Ap Ap^T (exact for white reading noise). Without it
+/// the filter reads every pressure-noise kick of the velocities as a change of the contact force
+/// (docs/demo.md: measured with the true pressures fed instead, and by the gate's rejections).
+Noise with_pressure_noise(const Noise& n, double sigma_pa) {
+  const Eigen::Matrix<double, 2 * Model::r, Model::p> Ap = Model::Ap();
+  Eigen::Matrix<double, 2 * Model::r, 2 * Model::r> Qz = n.Qz();
+  Qz.noalias() += sigma_pa * sigma_pa * Ap * Ap.transpose();
+  const Noise out = Noise::make(n.R(), Qz, n.Cf());
+  if (!out.valid()) throw codegen::Error("pressure-noise term of case tip gives an invalid Q_z");
+  return out;
+}
+
 }  // namespace
 
 std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
@@ -112,9 +126,15 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   }
 
   // 2. The generated Kalman filter on the record, as the real-time loop would run it, for a few
-  //    noise settings; the first is the reported one (chosen on the quick run's record,
-  //    docs/demo.md), the others show the sensitivity. The momentum observer runs on the
-  //    reported filter's state (the thesis's arrangement, §4.2).
+  //    noise settings; the first is the reported one, the others show the sensitivity. The
+  //    reported one models what is known of the sensors: the pressure readings' noise in Q_z
+  //    (with_pressure_noise), and the gyro-rate rows' sigma x3, about twice their measured RMS
+  //    disagreement with H v (imu_error_over_assumed_noise), because that disagreement is slow
+  //    (lag-1 autocorrelation 0.9), not white. No truncation term: replayed on the noise-free
+  //    H x, H v of the full-order truth the truncated modes change the force error by < 0.001,
+  //    and the term's extra R only slows the filter (docs/demo.md). Chosen on both the quick
+  //    and the full record. The momentum observer runs on the reported filter's state (the
+  //    thesis's arrangement, §4.2).
   struct KalmanSetting {
     const char* name;
     double process_scale;  ///< Q_z = process_scale * the generator's default
@@ -124,8 +144,16 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (their measured disagreement)
     bool heading_drift = false;     ///< R with the heading-drift term (with_heading_drift)
     bool rate_truncation_per_column = false;  ///< truncation term's rate block with each U_2 column's frequency
+    bool pressure_noise = false;    ///< Q_z with the pressure readings' noise (with_pressure_noise)
   };
-  const std::vector<KalmanSetting> settings = {{"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
+  const std::vector<KalmanSetting> settings = {{"pressure-noise term, rate noise x3", 1.0, 1.0, false, true, 3.0, false, false, true},
+                                               {"pressure-noise term", 1.0, 1.0, false, true, 1.0, false, false, true},
+                                               {"pressure-noise term, rate noise x10", 1.0, 1.0, false, true, 10.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, truncation term", 1.0, 1.0, true, true, 3.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, heading drift", 1.0, 1.0, false, true, 3.0, true, false, true},
+                                               {"pressure-noise term, rate noise x3, C_f x0.1", 1.0, 0.1, false, true, 3.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, C_f x10", 1.0, 10.0, false, true, 3.0, false, false, true},
+                                               {"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
                                                {"truncation term, rate noise x3", 1.0, 1.0, true, true, 3.0},
                                                {"truncation term, heading drift", 1.0, 1.0, true, true, 1.0, true},
                                                {"truncation term, U_2 column frequencies on rates", 1.0, 1.0, true, true, 1.0, false, true},
@@ -167,6 +195,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     }
     if (ks.heading_drift) noise = with_heading_drift<pn::info, Model, Sensors>(noise);
     noise = Noise::make(noise.R(), ks.process_scale * noise.Qz(), ks.walk_scale * noise.Cf());
+    if (ks.pressure_noise) noise = with_pressure_noise(noise, kPressureNoisePa);
     AugmentedKalmanOptions ko;
     if (!ks.gate) ko.gate_probability = 1.0;
     auto kalman = std::make_unique<Kalman>(noise, ko);
@@ -194,7 +223,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       }
     }
     nlohmann::json m = {{"setting", ks.name}, {"process_noise_scale", ks.process_scale}, {"force_walk_scale", ks.walk_scale},
-                        {"truncation_term", ks.truncation}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
+                        {"truncation_term", ks.truncation}, {"pressure_noise_term", ks.pressure_noise},
+                        {"rate_noise_scale", ks.rate_noise_scale}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
     m.update(shape_metrics(t, run.model.n() / 3, s.settle_s));
     m.update(force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s));
     sweep.push_back(m);
