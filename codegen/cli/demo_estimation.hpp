@@ -26,8 +26,11 @@ class ImuFrontEnd {
   static constexpr int ny = measurement_rows_v<Sensors>;
   using Measurement = Eigen::Matrix<double, ny, 1>;
 
-  ImuFrontEnd(const codegen::FemModel& model, std::uint64_t seed, codegen::ImuNoise noise = codegen::ImuNoise::mpu9250())
-      : plates_(plates_from_nodes(model, nodes(), names())), synth_(model, plates_, noise, seed) {
+  /// `filter`: the attitude filters' options (ImuFilterOptions, imu.hpp), e.g. a lower tilt_gain
+  /// for IMUs that accelerate much (the accelerometer's tilt reference then carries the motion).
+  ImuFrontEnd(const codegen::FemModel& model, std::uint64_t seed, codegen::ImuNoise noise = codegen::ImuNoise::mpu9250(),
+              ImuFilterOptions filter = ImuFilterOptions{})
+      : plates_(plates_from_nodes(model, nodes(), names())), synth_(model, plates_, noise, seed), filter_(filter) {
     for (int i = 0; i < imus; ++i) {
       const auto& p = plates_[static_cast<std::size_t>(i)];
       // The IMU at rest reads gravity only: its tilt from that sample, heading 0 (not observable,
@@ -38,7 +41,7 @@ class ImuFrontEnd {
         throw codegen::Error("IMU " + p.name + ": its rest reading does not give an orientation");
       ImuPlate plate{p.p_ij, p.p_jk};
       rest_[static_cast<std::size_t>(i)] = f.orientation();
-      if (trackers_[static_cast<std::size_t>(i)].init(plate, f.orientation()) != Status::ok)
+      if (trackers_[static_cast<std::size_t>(i)].init(plate, f.orientation(), filter_) != Status::ok)
         throw codegen::Error("IMU " + p.name + ": invalid plate");
     }
   }
@@ -57,7 +60,7 @@ class ImuFrontEnd {
         const auto& p = plates_[static_cast<std::size_t>(i)];
         ImuAttitudeFilter f;
         if (f.init_from_accel(readings_[static_cast<std::size_t>(i)].accel) != Status::ok ||
-            trackers_[static_cast<std::size_t>(i)].init(ImuPlate{p.p_ij, p.p_jk}, rest_[static_cast<std::size_t>(i)], f.orientation()) != Status::ok)
+            trackers_[static_cast<std::size_t>(i)].init(ImuPlate{p.p_ij, p.p_jk}, rest_[static_cast<std::size_t>(i)], f.orientation(), filter_) != Status::ok)
           throw codegen::Error("IMU " + p.name + ": its first reading does not give an orientation");
       }
     }
@@ -83,6 +86,7 @@ class ImuFrontEnd {
 
   std::vector<codegen::ImuPlate> plates_;
   codegen::ImuSynthesizer synth_;
+  ImuFilterOptions filter_;
   std::vector<codegen::ImuReading> readings_;
   std::array<ImuPlateTracker, static_cast<std::size_t>(imus)> trackers_{};
   std::array<Eigen::Quaterniond, static_cast<std::size_t>(imus)> rest_{};

@@ -27,6 +27,8 @@ using Observer = Estimator<Model, Sensors, Noise, strategies::MomentumObserver>;
 // Pressure sensor noise (a 0-34 kPa gauge sensor such as the thesis's 33A-005G-2210 read by a
 // 12-bit ADC: ~10 Pa quantisation, with electrical noise): our assumption, docs/demo.md.
 constexpr double kPressureNoisePa = 50.0;
+// Tilt gain of the IMUs' attitude filters (ImuFilterOptions::tilt_gain, 1/s), run_pneunet_studies.
+constexpr double kTiltGainPerS = 0.5;
 
 /// The pressure readings' noise carried into the process noise: the prediction Z_{k+1} = A1 Z_k +
 /// Af f_k + Ap p_k (MATH.md §4) is fed the read pressures p_k + e_k, e_k ~ N(0, sigma^2 I) white,
@@ -64,7 +66,14 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   const codegen::InputSeries inputs = codegen::RandomInputs(o).generate(Model::p);
 
   const auto [visible, snr] = visible_force_directions<Model, Sensors>(o.force_rms);
-  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41);
+  // The attitude filters' tilt gain: 0.5/s instead of the helper's 2/s (crossover 0.08 Hz, a decade
+  // below the 1-2 Hz inputs). The PneuNet's IMUs accelerate (the one near the tip most), and the
+  // accelerometer's tilt reference carries that motion: at 2/s it put 10-20 mrad of slow tilt
+  // error on the tip IMU (of a 150 mrad bend), which the filter read as force (docs/demo.md). The
+  // price is the gyro bias's tilt offset, bias / gain = 1.7 mrad.
+  ImuFilterOptions imu_filter;
+  imu_filter.tilt_gain = kTiltGainPerS;
+  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41, codegen::ImuNoise::mpu9250(), imu_filter);
   std::mt19937_64 rng(42);
   std::normal_distribution<double> normal(0.0, kPressureNoisePa);
   const codegen::ReducedModel& red = run.reduced.at(Model::name);
@@ -132,9 +141,10 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   //    disagreement with H v (imu_error_over_assumed_noise), because that disagreement is slow
   //    (lag-1 autocorrelation 0.9), not white. No truncation term: replayed on the noise-free
   //    H x, H v of the full-order truth the truncated modes change the force error by < 0.001,
-  //    and the term's extra R only slows the filter (docs/demo.md). Chosen on both the quick
-  //    and the full record. The momentum observer runs on the reported filter's state (the
-  //    thesis's arrangement, §4.2).
+  //    and the term's extra R only slows the filter (docs/demo.md). Rate noise x3 and x10 are
+  //    within 0.003 of each other on the quick and the full record; x3 is the smaller
+  //    inflation. The momentum observer runs on the reported filter's state (the thesis's
+  //    arrangement, §4.2).
   struct KalmanSetting {
     const char* name;
     double process_scale;  ///< Q_z = process_scale * the generator's default
@@ -251,6 +261,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
                       {"settling_s", s.settle_s},
                       {"pressure_range_pa", {0.0, o.pressure_max}},
                       {"pressure_noise_pa", kPressureNoisePa},
+                      {"imu_tilt_gain_per_s", kTiltGainPerS},
                       {"force_direction_snr", std::vector<double>(snr.data(), snr.data() + snr.size())}};
   j.update(shape_metrics(tr, nodes, s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
@@ -310,7 +321,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   md << "## PneuNet, Kalman filter and momentum observer (thesis §4.2)\n\n"
      << "Full-order PMI model (" << run.model.n() << " dof) under random chamber pressures (0-20 kPa, 2 Hz band) and a random "
      << "tip force (" << fmt(j["force_rms_n"].get<double>()) << " N RMS, 1 Hz band); pressures read with " << kPressureNoisePa
-     << " Pa noise, " << Sensors::imus << " IMUs (MPU-9250 noise). Generated type `pneunet::tip` (r = " << Model::r
+     << " Pa noise, " << Sensors::imus << " IMUs (MPU-9250 noise; attitude filters' tilt gain " << kTiltGainPerS << "/s). Generated type `pneunet::tip` (r = " << Model::r
      << "), augmented state of dimension " << 2 * Model::r + Model::q << ". Tip displacement up to "
      << fmt(100 * j["tip_displacement_max_over_length"].get<double>()) << " % of the length. Force errors are over the "
      << visible.cols() << " force directions the IMUs see above their noise (signal-to-noise " << j["force_direction_snr"].dump()

@@ -15,13 +15,13 @@ namespace fs = std::filesystem;
 
 // Bounds for the quick run (2 s bar, 1 s PneuNet records), 2-4x the values measured on this
 // machine (docs/demo.md, "What the test checks"): bar shape 0.023, force 0.095; moving contact
-// identification 0.79; PneuNet shape 0.038, tip force 0.23. A filter without its measurement
+// identification 0.79; PneuNet shape 0.015, tip force 0.072. A filter without its measurement
 // update leaves the force at zero (error 1); a bank that never leaves its initial case scores 0.5.
 constexpr double kBarShapeBound = 0.08;
 constexpr double kBarForceBound = 0.25;
 constexpr double kMovingAccuracyBound = 0.65;
 constexpr double kPneuNetShapeBound = 0.10;
-constexpr double kPneuNetForceBound = 0.5;
+constexpr double kPneuNetForceBound = 0.3;
 
 // What `proprio demo --quick --out PROPRIO_DEMO_DIR` wrote (the ctest fixture demo.quick_run,
 // which also fails if the program exits non-zero).
@@ -88,6 +88,10 @@ TEST(Demo, PneuNetKalmanFilterRecoversTipForceAndShape) {
   EXPECT_EQ(s.at("r").get<int>(), 9);  // pneunet.yaml: max_order 9 for 3 IMUs
   EXPECT_LT(s.at("shape_rel_rms_error").get<double>(), kPneuNetShapeBound);
   EXPECT_LT(s.at("force_rel_rms_error").at("total").get<double>(), kPneuNetForceBound);
+  // The reported noise model explains the innovations: 0 of the quick run's samples gated
+  // (the earlier setting, truncation term and rate noise x3 without the pressure readings' noise
+  // in Q_z, gates 21 of the same 1,001, docs/demo.md).
+  EXPECT_LE(s.at("kalman_rejections").get<int>(), 5);
   EXPECT_TRUE(s.contains("momentum_observer"));
   EXPECT_LT(s.at("momentum_observer").at("force_rel_rms_error").at("total").get<double>(), 1.0);
 }
