@@ -27,6 +27,22 @@ using Observer = Estimator<Model, Sensors, Noise, strategies::MomentumObserver>;
 // Pressure sensor noise (a 0-34 kPa gauge sensor such as the thesis's 33A-005G-2210 read by a
 // 12-bit ADC: ~10 Pa quantisation, with electrical noise): our assumption, docs/demo.md.
 constexpr double kPressureNoisePa = 50.0;
+// Tilt gain of the IMUs' attitude filters (ImuFilterOptions::tilt_gain, 1/s), run_pneunet_studies.
+constexpr double kTiltGainPerS = 0.5;
+
+/// The pressure readings' noise carried into the process noise: the prediction Z_{k+1} = A1 Z_k +
+/// Af f_k + Ap p_k (MATH.md §4) is fed the read pressures p_k + e_k, e_k ~ N(0, sigma^2 I) white,
+/// so its error gains Ap e_k: Q_z += sigma^2 Ap Ap^T (exact for white reading noise). Without it
+/// the filter reads every pressure-noise kick of the velocities as a change of the contact force
+/// (docs/demo.md: measured with the true pressures fed instead, and by the gate's rejections).
+Noise with_pressure_noise(const Noise& n, double sigma_pa) {
+  const Eigen::Matrix<double, 2 * Model::r, Model::p> Ap = Model::Ap();
+  Eigen::Matrix<double, 2 * Model::r, 2 * Model::r> Qz = n.Qz();
+  Qz.noalias() += sigma_pa * sigma_pa * Ap * Ap.transpose();
+  const Noise out = Noise::make(n.R(), Qz, n.Cf());
+  if (!out.valid()) throw codegen::Error("pressure-noise term of case tip gives an invalid Q_z");
+  return out;
+}
 
 }  // namespace
 
@@ -50,7 +66,14 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   const codegen::InputSeries inputs = codegen::RandomInputs(o).generate(Model::p);
 
   const auto [visible, snr] = visible_force_directions<Model, Sensors>(o.force_rms);
-  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41);
+  // The attitude filters' tilt gain: 0.5/s instead of the helper's 2/s (crossover 0.08 Hz, a decade
+  // below the 1-2 Hz inputs). The PneuNet's IMUs accelerate (the one near the tip most), and the
+  // accelerometer's tilt reference carries that motion: at 2/s it put 10-20 mrad of slow tilt
+  // error on the tip IMU (of a 150 mrad bend), which the filter read as force (docs/demo.md). The
+  // price is the gyro bias's tilt offset, bias / gain = 1.7 mrad.
+  ImuFilterOptions imu_filter;
+  imu_filter.tilt_gain = kTiltGainPerS;
+  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41, codegen::ImuNoise::mpu9250(), imu_filter);
   std::mt19937_64 rng(42);
   std::normal_distribution<double> normal(0.0, kPressureNoisePa);
   const codegen::ReducedModel& red = run.reduced.at(Model::name);
@@ -112,9 +135,16 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   }
 
   // 2. The generated Kalman filter on the record, as the real-time loop would run it, for a few
-  //    noise settings; the first is the reported one (chosen on the quick run's record,
-  //    docs/demo.md), the others show the sensitivity. The momentum observer runs on the
-  //    reported filter's state (the thesis's arrangement, §4.2).
+  //    noise settings; the first is the reported one, the others show the sensitivity. The
+  //    reported one models what is known of the sensors: the pressure readings' noise in Q_z
+  //    (with_pressure_noise), and the gyro-rate rows' sigma x3, about twice their measured RMS
+  //    disagreement with H v (imu_error_over_assumed_noise), because that disagreement is slow
+  //    (lag-1 autocorrelation 0.9), not white. No truncation term: replayed on the noise-free
+  //    H x, H v of the full-order truth the truncated modes change the force error by < 0.001,
+  //    and the term's extra R only slows the filter (docs/demo.md). Rate noise x3 and x10 are
+  //    within 0.003 of each other on the quick and the full record; x3 is the smaller
+  //    inflation. The momentum observer runs on the reported filter's state (the thesis's
+  //    arrangement, §4.2).
   struct KalmanSetting {
     const char* name;
     double process_scale;  ///< Q_z = process_scale * the generator's default
@@ -124,8 +154,16 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (their measured disagreement)
     bool heading_drift = false;     ///< R with the heading-drift term (with_heading_drift)
     bool rate_truncation_per_column = false;  ///< truncation term's rate block with each U_2 column's frequency
+    bool pressure_noise = false;    ///< Q_z with the pressure readings' noise (with_pressure_noise)
   };
-  const std::vector<KalmanSetting> settings = {{"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
+  const std::vector<KalmanSetting> settings = {{"pressure-noise term, rate noise x3", 1.0, 1.0, false, true, 3.0, false, false, true},
+                                               {"pressure-noise term", 1.0, 1.0, false, true, 1.0, false, false, true},
+                                               {"pressure-noise term, rate noise x10", 1.0, 1.0, false, true, 10.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, truncation term", 1.0, 1.0, true, true, 3.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, heading drift", 1.0, 1.0, false, true, 3.0, true, false, true},
+                                               {"pressure-noise term, rate noise x3, C_f x0.1", 1.0, 0.1, false, true, 3.0, false, false, true},
+                                               {"pressure-noise term, rate noise x3, C_f x10", 1.0, 10.0, false, true, 3.0, false, false, true},
+                                               {"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
                                                {"truncation term, rate noise x3", 1.0, 1.0, true, true, 3.0},
                                                {"truncation term, heading drift", 1.0, 1.0, true, true, 1.0, true},
                                                {"truncation term, U_2 column frequencies on rates", 1.0, 1.0, true, true, 1.0, false, true},
@@ -167,6 +205,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     }
     if (ks.heading_drift) noise = with_heading_drift<pn::info, Model, Sensors>(noise);
     noise = Noise::make(noise.R(), ks.process_scale * noise.Qz(), ks.walk_scale * noise.Cf());
+    if (ks.pressure_noise) noise = with_pressure_noise(noise, kPressureNoisePa);
     AugmentedKalmanOptions ko;
     if (!ks.gate) ko.gate_probability = 1.0;
     auto kalman = std::make_unique<Kalman>(noise, ko);
@@ -194,7 +233,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       }
     }
     nlohmann::json m = {{"setting", ks.name}, {"process_noise_scale", ks.process_scale}, {"force_walk_scale", ks.walk_scale},
-                        {"truncation_term", ks.truncation}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
+                        {"truncation_term", ks.truncation}, {"pressure_noise_term", ks.pressure_noise},
+                        {"rate_noise_scale", ks.rate_noise_scale}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
     m.update(shape_metrics(t, run.model.n() / 3, s.settle_s));
     m.update(force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s));
     sweep.push_back(m);
@@ -221,6 +261,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
                       {"settling_s", s.settle_s},
                       {"pressure_range_pa", {0.0, o.pressure_max}},
                       {"pressure_noise_pa", kPressureNoisePa},
+                      {"imu_tilt_gain_per_s", kTiltGainPerS},
                       {"force_direction_snr", std::vector<double>(snr.data(), snr.data() + snr.size())}};
   j.update(shape_metrics(tr, nodes, s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
@@ -280,7 +321,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   md << "## PneuNet, Kalman filter and momentum observer (thesis §4.2)\n\n"
      << "Full-order PMI model (" << run.model.n() << " dof) under random chamber pressures (0-20 kPa, 2 Hz band) and a random "
      << "tip force (" << fmt(j["force_rms_n"].get<double>()) << " N RMS, 1 Hz band); pressures read with " << kPressureNoisePa
-     << " Pa noise, " << Sensors::imus << " IMUs (MPU-9250 noise). Generated type `pneunet::tip` (r = " << Model::r
+     << " Pa noise, " << Sensors::imus << " IMUs (MPU-9250 noise; attitude filters' tilt gain " << kTiltGainPerS << "/s). Generated type `pneunet::tip` (r = " << Model::r
      << "), augmented state of dimension " << 2 * Model::r + Model::q << ". Tip displacement up to "
      << fmt(100 * j["tip_displacement_max_over_length"].get<double>()) << " % of the length. Force errors are over the "
      << visible.cols() << " force directions the IMUs see above their noise (signal-to-noise " << j["force_direction_snr"].dump()
