@@ -131,9 +131,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   // sigma_f = kMovingForcePrior x the force's RMS (about 10x its mean), which rejects a case when
   // it needs a force far beyond the run's (a segment nearer the clamp than every IMU,
   // docs/demo.md). It scored best of the sweep on both the quick and the full record.
-  for (Score score : {Score::forgotten, Score::cusum})
-    for (double k : {kMovingForcePrior, 10.0, 100.0})
-      setting(score, score == Score::cusum ? 1.0 : 0.995, score == Score::cusum ? 20.0 : 5.0, kHeadingDriftRad, k * force_rms);
+  for (double k : {kMovingForcePrior, 10.0, 100.0}) setting(Score::forgotten, 0.995, 5.0, kHeadingDriftRad, k * force_rms);
+  for (double k : {kMovingForcePrior, 10.0, 100.0}) setting(Score::cusum, 1.0, 20.0, kHeadingDriftRad, k * force_rms);
   for (double drift : {kHeadingDriftRad, 0.0}) {
     for (double hysteresis : {20.0, 5.0, 50.0}) setting(Score::cusum, 1.0, hysteresis, drift, no_prior);
     for (double forgetting : {0.995, 0.98, 0.999})
@@ -185,7 +184,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
                               {"|f| (N)", {{"truth", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_true) o.push_back(f.norm()); return o; }()},
                                            {"estimate", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_est) o.push_back(f.norm()); return o; }()}}}}));
   // Each case's score minus the true case's (> 0: that wrong case leads; with the CUSUM score the
-  // leads are over the active case, so the true case's is 0 while it is active), clipped to [-400, 100] so that the near-ties, which decide, stay readable.
+  // leads are over the active case, so the true case's is 0 while it is active), clipped to
+  // [-400, 100] so that the near-ties, which decide, stay readable.
   {
     std::vector<Curve> curves;
     for (std::size_t c = 0; c < bar::cases::count; ++c) {
