@@ -37,6 +37,23 @@ struct RawImuSample {
   Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
 };
 
+/// The shortest rotation taking the unit vector a onto the unit vector b, in closed form:
+/// q ~ (1 + a.b, a x b) (half the angle, about the common normal), and half a turn about an axis
+/// normal to a when they are opposite. Eigen's Quaternion::FromTwoVectors computes the same but
+/// runs a JacobiSVD for the opposite case, and being non-template code in this header it cost
+/// every translation unit that includes it ~10 s of compile time (docs/performance.md).
+inline Eigen::Quaterniond rotation_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept {
+  const double c = a.dot(b);
+  if (c < -1.0 + 1e-12) {
+    Eigen::Vector3d axis = a.cross(Eigen::Vector3d::UnitX());
+    if (axis.squaredNorm() < 1e-12) axis = a.cross(Eigen::Vector3d::UnitY());
+    axis.normalize();
+    return Eigen::Quaterniond(0.0, axis.x(), axis.y(), axis.z());
+  }
+  const Eigen::Vector3d v = a.cross(b);
+  return Eigen::Quaterniond(1.0 + c, v.x(), v.y(), v.z()).normalized();
+}
+
 /// Rest geometry of an IMU plate (MATH.md §6): world-frame relative vectors of three plate nodes
 /// i < j < k, p_ij(0) = x_i - x_j and p_jk(0) = x_j - x_k.
 struct ImuPlate {
@@ -67,7 +84,7 @@ class ImuAttitudeFilter {
                          const ImuFilterOptions& o = ImuFilterOptions{}) noexcept {
     if (!accel.allFinite() || !(accel.norm() > 0.0)) return status_ = Status::invalid_argument;
     // body-frame up direction; the rotation taking it onto world z gives the tilt
-    const Eigen::Quaterniond tilt = Eigen::Quaterniond::FromTwoVectors(accel.normalized(), Eigen::Vector3d::UnitZ());
+    const Eigen::Quaterniond tilt = rotation_between(accel.normalized(), Eigen::Vector3d::UnitZ());
     return init(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * tilt, o);
   }
 

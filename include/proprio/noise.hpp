@@ -5,29 +5,14 @@
 // No exceptions: make() returns a Noise whose status() says whether it is usable.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 #include "proprio/sensors.hpp"
 #include "proprio/status.hpp"
 
 namespace proprio {
-
-namespace detail {
-
-/// Finite, symmetric to round-off, and Cholesky-factorizable (strictly positive definite).
-template <class Derived>
-bool is_spd(const Eigen::MatrixBase<Derived>& m) {
-  if (m.rows() != m.cols() || m.rows() == 0 || !m.allFinite()) return false;
-  const double scale = m.cwiseAbs().maxCoeff();
-  if (!(scale > 0.0)) return false;
-  if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) return false;
-  Eigen::LLT<Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime>> llt(m);
-  return llt.info() == Eigen::Success;
-}
-
-}  // namespace detail
 
 template <int NY, int NZ, int NF>
 class Noise {
@@ -67,7 +52,8 @@ class Noise {
       status_ = Status::invalid_argument;
       return status_;
     }
-    const Eigen::MatrixXd term = hu2 * sigma2.asDiagonal() * hu2.transpose();
+    const Eigen::MatrixXd h = hu2;  // construction-time products at one (dynamic) size: dense.hpp
+    const Eigen::MatrixXd term = h * Eigen::VectorXd(sigma2).asDiagonal() * h.transpose();
     R_.block(layout.displacement_row(0), layout.displacement_row(0), nd, nd) += intensity * term;
     if (layout.rates) R_.block(0, 0, nd, nd) += rate_intensity * term;
     status_ = validate();
@@ -82,7 +68,7 @@ class Noise {
 
  private:
   Status validate() const {
-    if (!detail::is_spd(R_) || !detail::is_spd(Qz_) || !detail::is_spd(Cf_)) return Status::invalid_noise;
+    if (!detail::dense::is_spd(R_) || !detail::dense::is_spd(Qz_) || !detail::dense::is_spd(Cf_)) return Status::invalid_noise;
     return Status::ok;
   }
 

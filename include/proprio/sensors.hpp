@@ -20,13 +20,14 @@
 // with d_i = [u_i - u_j; u_j - u_k] of IMU i's plate nodes (MATH.md (4.2)) and v_i its rate.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 
 namespace proprio {
@@ -134,12 +135,14 @@ constexpr bool check_sensors() {
 /// The reduced model's static response at the sensors, H U_1 Kr^-1 Brf (6m x q): the stand-in
 /// for a sensor set that does not give the full model's H K^-1 A_e. The Galerkin projection on
 /// U_1 does not keep the static response exactly (on the built-in bar 0.7-20 % off per case,
-/// docs/demo.md), so generated sensor sets emit the full one. Construction only (an r x r LLT).
+/// docs/demo.md), so generated sensor sets emit the full one. Construction only (an r x r
+/// Cholesky solve, detail/dense.hpp); all NaN when Kr is not positive definite.
 template <class DH, class DK, class DB>
 Eigen::Matrix<double, DH::RowsAtCompileTime, DB::ColsAtCompileTime> reduced_static_response(
     const Eigen::MatrixBase<DH>& HU1, const Eigen::MatrixBase<DK>& Kr, const Eigen::MatrixBase<DB>& Brf) {
-  using KrT = Eigen::Matrix<double, DK::RowsAtCompileTime, DK::ColsAtCompileTime>;
-  return HU1 * Eigen::LLT<KrT>(Kr).solve(Brf);
+  Eigen::MatrixXd x = Brf;
+  if (!detail::dense::spd_solve(Kr, x)) x.setConstant(std::numeric_limits<double>::quiet_NaN());
+  return Eigen::MatrixXd(Eigen::MatrixXd(HU1) * x);
 }
 
 /// H U_1, the static response at the sensors and the layout of one sensor set, copied at

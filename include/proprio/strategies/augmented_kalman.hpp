@@ -54,9 +54,7 @@
 // out-of-range part |L_w^T y|^2 does not depend on P and no inflation can explain it.)
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -64,6 +62,7 @@
 #include <type_traits>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -92,9 +91,9 @@ void build_hz(const Mat<ND, R>& hu1, const MeasurementLayout& lay, Mat<NY, Z>& h
   if (lay.rates) hz.block(0, 0, nd, r) = hu1;
 }
 
-/// Augmented transition F (x x x) and actuation G (x x p) of §4.
-template <int X, int P, class MD>
-void build_augmented(const MD& m, Mat<X, X>& F, Mat<X, P>& G) {
+/// Augmented transition F (x x x) and actuation G (x x p) of §4 (construction time).
+template <class MD>
+void build_augmented(const MD& m, Eigen::MatrixXd& F, Eigen::MatrixXd& G) {
   const Eigen::Index z = m.A1.rows(), q = m.Af.cols(), x = z + q;
   F.setZero(x, x);
   F.block(0, 0, z, z) = m.A1;
@@ -108,40 +107,37 @@ void build_augmented(const MD& m, Mat<X, X>& F, Mat<X, P>& G) {
 /// e ~ N(0, R), Hc (ny x nc) of full column rank, z_m = Cc y is the sufficient statistic for z,
 /// with covariance Rc; the part of the innovation statistic outside the range of Hc is
 /// |LwT y|^2 and log det S = log det S_c + logdet_offset. Shared by the Kalman strategies.
-/// Fixed-size temporaries: for fixed sizes the construction needs no heap either (the largest,
-/// ny x ny, live on the stack: 18 KiB each at ny = 48).
-template <int NY, int NC, int NW>
+/// Dynamic sizes (detail/dense.hpp), whatever the estimator's: L_w from the SVD of the positive
+/// semidefinite W (U = V on its nonzero values).
 struct CompressedMeasurement {
-  Mat<NC, NC> Rc;               ///< (Hc^T R^-1 Hc)^-1
-  Mat<NC, NY> Cc;               ///< Rc Hc^T R^-1
-  Mat<NW, NY> LwT;              ///< L_w^T, L_w L_w^T = R^-1 - R^-1 Hc Rc Hc^T R^-1
+  Eigen::MatrixXd Rc;           ///< nc x nc: (Hc^T R^-1 Hc)^-1
+  Eigen::MatrixXd Cc;           ///< nc x ny: Rc Hc^T R^-1
+  Eigen::MatrixXd LwT;          ///< (ny - nc) x ny: L_w^T, L_w L_w^T = R^-1 - R^-1 Hc Rc Hc^T R^-1
   double logdet_offset = 0.0;   ///< log det R - log det Rc
 
-  template <class DH>
-  Status init(const Mat<NY, NY>& R, const Eigen::MatrixBase<DH>& Hc_in) {
-    const Eigen::Index ny = R.rows(), nc = Hc_in.cols();
-    const Mat<NY, NC> Hc = Hc_in;
-    Eigen::LLT<Mat<NY, NY>> rllt(R);
-    if (rllt.info() != Eigen::Success) return Status::invalid_noise;
-    const Mat<NY, NY> Rinv = rllt.solve(Mat<NY, NY>::Identity(ny, ny));
-    const Mat<NY, NC> RinvHc = Rinv * Hc;
-    const Mat<NC, NC> info = Hc.transpose() * RinvHc;
-    Eigen::LLT<Mat<NC, NC>> illt(info);
-    if (illt.info() != Eigen::Success) return Status::numerical_failure;  // H U_1 rank deficient
-    const Mat<NC, NC> Rc0 = illt.solve(Mat<NC, NC>::Identity(nc, nc));
+  template <int = 0>
+  Status init(const Eigen::MatrixXd& R, const Eigen::MatrixXd& Hc) {
+    using Eigen::MatrixXd;
+    const Eigen::Index ny = R.rows(), nc = Hc.cols();
+    MatrixXd Lr;
+    if (!dense::cholesky(R, Lr)) return Status::invalid_noise;
+    MatrixXd Rinv = MatrixXd::Identity(ny, ny);
+    dense::lower_solve_in_place(Lr, Rinv);
+    dense::lower_transposed_solve_in_place(Lr, Rinv);
+    const MatrixXd RinvHc = Rinv * Hc;
+    const MatrixXd info = Hc.transpose() * RinvHc;
+    MatrixXd Li;
+    if (!dense::cholesky(info, Li)) return Status::numerical_failure;  // H U_1 rank deficient
+    MatrixXd Rc0 = MatrixXd::Identity(nc, nc);
+    dense::lower_solve_in_place(Li, Rc0);
+    dense::lower_transposed_solve_in_place(Li, Rc0);
     Rc = 0.5 * (Rc0 + Rc0.transpose());
-    Cc.noalias() = Rc * RinvHc.transpose();
-    Mat<NY, NY> W = Rinv;
-    W.noalias() -= RinvHc * Cc;
-    const Mat<NY, NY> Ws = 0.5 * (W + W.transpose());
-    Eigen::SelfAdjointEigenSolver<Mat<NY, NY>> es(Ws);
+    Cc = Rc * RinvHc.transpose();
+    const MatrixXd W = Rinv - RinvHc * Cc;
+    const dense::ThinSvd svd = dense::thin_svd(0.5 * (W + W.transpose()));
     const Eigen::Index nw = ny - nc;
-    const Vec<NW> ev = es.eigenvalues().template segment<NW>(nc, nw).cwiseMax(0.0);
-    LwT.noalias() = ev.cwiseSqrt().asDiagonal() * es.eigenvectors().template block<NY, NW>(0, nc, ny, nw).transpose();
-    double logdet_r = 0.0, logdet_info = 0.0;
-    for (Eigen::Index i = 0; i < ny; ++i) logdet_r += 2.0 * std::log(rllt.matrixLLT()(i, i));
-    for (Eigen::Index i = 0; i < nc; ++i) logdet_info += 2.0 * std::log(illt.matrixLLT()(i, i));
-    logdet_offset = logdet_r + logdet_info;
+    LwT = svd.s.head(nw).cwiseSqrt().asDiagonal() * svd.U.leftCols(nw).transpose();
+    logdet_offset = dense::log_det_from_cholesky(Lr) + dense::log_det_from_cholesky(Li);
     return Status::ok;
   }
 };
@@ -213,8 +209,9 @@ class AugmentedKalmanCore {
     build_hz(s.HU1, lay_, Hz_);
 
     // Compression of the full measurement to its sufficient statistic (see header comment).
-    CompressedMeasurement<NY, NC, NW> cm;
-    if (Status st = cm.init(R_, Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok) return status_ = st;
+    CompressedMeasurement cm;
+    if (Status st = cm.init(Eigen::MatrixXd(R_), Eigen::MatrixXd(Hz_.middleCols(c0_, nc_))); st != Status::ok)
+      return status_ = st;
     Rc_ = cm.Rc; logdet_offset_ = cm.logdet_offset;
     CL_.resize(ny_, ny_);
     CL_ << cm.Cc, cm.LwT;
@@ -279,7 +276,7 @@ class AugmentedKalmanCore {
   auto force_covariance() const noexcept { return P_.template block<Q, Q>(z_, z_, q_, q_); }
   /// Displacements of the model's output nodes, x = U_1 xi (3 per node).
   const Vec<times(3, NO)>& node_displacements() noexcept {
-    out_.noalias() = U1_out_ * xi();
+    product_into<Accumulate::assign>(out_, U1_out_, xi());
     return out_;
   }
   std::uint64_t rejections() const noexcept { return rejections_; }
@@ -298,8 +295,8 @@ class AugmentedKalmanCore {
   template <class Src, class TM>
   void transfer_from(const Src& src, const TM& T) noexcept {
     X_.setZero();
-    X_.template segment<R>(0, r_).noalias() = T * src.xi_dot();
-    X_.template segment<R>(r_, r_).noalias() = T * src.xi();
+    product_into<Accumulate::assign>(X_.template segment<R>(0, r_), T, src.xi_dot());
+    product_into<Accumulate::assign>(X_.template segment<R>(r_, r_), T, src.xi());
     P_.setZero();
     const auto& Ps = src.covariance();
     const int rs = src.r();

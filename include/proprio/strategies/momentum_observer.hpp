@@ -15,11 +15,11 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/QR>
 
 #include <cstdint>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -54,10 +54,9 @@ class MomentumObserverCore {
     opt_ = o;
     r_ = m.r(); q_ = m.q(); p_ = m.p(); dt_ = m.dt; rates_ = s.rates;
     Mr_ = m.Mr; Cr_ = m.Cr; Kr_ = m.Kr; Brp_ = m.Brp; U1_out_ = m.U1_out;
-    const Eigen::MatrixXd Brf = m.Brf;
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(Brf);
-    Bpinv_ = cod.pseudoInverse();
-    rank_ = static_cast<int>(cod.rank());
+    Eigen::Index rank = 0;
+    Bpinv_ = dense::pseudo_inverse(m.Brf, &rank);  // construction time (detail/dense.hpp)
+    rank_ = static_cast<int>(rank);
     pm_.resize(r_); avg_.resize(r_); pm0_.resize(r_); S_.resize(r_); rho_.resize(r_); tmp_.resize(r_);
     xi_prev_.resize(r_); xid_prev_.resize(r_); xid_.resize(r_);
     f_.resize(q_); fcov_.setZero(q_, q_); out_.resize(U1_out_.rows());
@@ -112,7 +111,7 @@ class MomentumObserverCore {
   /// Rank of U_1^T A_e: force directions beyond it are not observable (MATH.md §7).
   int force_rank() const noexcept { return rank_; }
   const Vec<times(3, NO)>& node_displacements() noexcept {
-    out_.noalias() = U1_out_ * ls_.xi();
+    product_into<Accumulate::assign>(out_, U1_out_, ls_.xi());
     return out_;
   }
   std::uint64_t rejections() const noexcept { return 0; }
@@ -132,7 +131,7 @@ class MomentumObserverCore {
   // U_1^T A_e.
   template <class DX, class DP>
   void integrate(const Eigen::MatrixBase<DX>& xi, const Eigen::MatrixBase<DP>& pr) noexcept {
-    pm_.noalias() = Mr_ * xid_;
+    product_into<Accumulate::assign>(pm_, Mr_, xid_);
     if (!started_) {
       pm0_ = pm_;
       started_ = true;
@@ -140,15 +139,15 @@ class MomentumObserverCore {
       // S_k = S_{k-1} + T (Brp p_{k-1} - Cr xi'bar - Kr xibar + rho_{k-1}); p_{k-1} is this call's
       // pressure, the one applied over the period that ends now (the Kalman step's convention)
       tmp_ = rho_;
-      if (p_ > 0) tmp_.noalias() += Brp_ * pr;
+      if (p_ > 0) product_into<Accumulate::add>(tmp_, Brp_, pr);
       avg_ = 0.5 * (xid_ + xid_prev_);
-      tmp_.noalias() -= Cr_ * avg_;
+      product_into<Accumulate::subtract>(tmp_, Cr_, avg_);
       avg_ = 0.5 * (xi + xi_prev_);
-      tmp_.noalias() -= Kr_ * avg_;
+      product_into<Accumulate::subtract>(tmp_, Kr_, avg_);
       S_ += dt_ * tmp_;
       rho_ = opt_.observer_gain * (pm_ - pm0_ - S_);
     }
-    f_.noalias() = Bpinv_ * rho_;
+    product_into<Accumulate::assign>(f_, Bpinv_, rho_);
     xi_prev_ = xi;
     xid_prev_ = xid_;
     ++steps_;

@@ -16,8 +16,8 @@
 // noise sigmas large is a residual no case can tell from a wrong contact case, docs/demo.md):
 //   -1/2 min_f |y_d - Psi f|^2_{R^-1} = -1/2 |(I - W W^+) L^-1 y_d|^2,  W = L^-1 Psi, L L^T = R_d,
 // the R^-1-orthogonal residual of y_d off the case's disturbance space (one constant matrix;
-// W^+ by complete orthogonal decomposition, so a force direction the sensors barely see does not
-// blow it up). Every case leaves nd - rank(Psi) residual dimensions, so the scores compare.
+// W W^+ = U_k U_k^T from the SVD on the numerically nonzero singular values, so a force
+// direction the sensors barely see does not blow it up). Every case leaves nd - rank(Psi) residual dimensions, so the scores compare.
 // With a force prior f ~ N(0, sigma_f^2 I) (Options::identification_force_sigma) the score is
 // the same minimum with the force's cost added:
 //   -1/2 min_f (|y_d - Psi f|^2_{R^-1} + |f|^2 / sigma_f^2) = -1/2 y_d^T (R_d + sigma_f^2 Psi Psi^T)^-1 y_d
@@ -30,16 +30,14 @@
 // that has nothing to do with the data.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/QR>
-#include <Eigen/SVD>
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -80,37 +78,48 @@ class StaticLeastSquaresCore {
     opt_ = o;
     HU1_ = s.HU1; Kr_ = m.Kr; Gf_ = m.projection_gain; U1_out_ = m.U1_out; Phi_out_ = m.Phi_out;
     Rd_ = n.R().block(lay_.displacement_row(0), lay_.displacement_row(0), nd_, nd_);
-    if (Status st = gain(Rd_, Gs_); st != Status::ok) return status_ = st;
-    cov_xi_ = Gs_ * Rd_ * Gs_.transpose();
+    // Construction-time linear algebra at dynamic sizes (detail/dense.hpp: one instantiation).
+    using Eigen::MatrixXd;
+    const MatrixXd Rd = Rd_;
+    MatrixXd Gs;
+    if (Status st = gain(Rd, Gs); st != Status::ok) return status_ = st;
+    Gs_ = Gs;
+    MatrixXd Gxf(r_ + q_, nd_);
+    Gxf << Gs, MatrixXd(Gf_) * Gs;
+    Gxf_ = Gxf;
+    const MatrixXd cov_xi = Gs * Rd * Gs.transpose();
+    cov_xi_ = cov_xi;
     if (lay_.rates) {
       Rv_ = n.R().block(0, 0, nd_, nd_);
-      if (Status st = gain(Rv_, Gv_); st != Status::ok) return status_ = st;
+      MatrixXd Gv;
+      if (Status st = gain(MatrixXd(Rv_), Gv); st != Status::ok) return status_ = st;
+      Gv_ = Gv;
     } else {
       Rv_ = Rd_;
       Gv_.setZero(r_, nd_);
     }
-    cov_f_ = Gf_ * cov_xi_ * Gf_.transpose();
+    const MatrixXd Gf = Gf_;
+    cov_f_ = MatrixXd(Gf * cov_xi * Gf.transpose());
     // whitened residual operator of the quasi-static hypothesis (identification only)
     if (s.static_response.size() != 0 && s.static_response.cols() != q_) return status_ = Status::size_mismatch;
-    const Eigen::MatrixXd Rdd = Rd_;
-    const Eigen::MatrixXd psi = s.static_response.size() != 0 ? Eigen::MatrixXd(s.static_response)
-                                                              : Eigen::MatrixXd(reduced_static_response(HU1_, m.Kr, m.Brf));
+    const MatrixXd psi = s.static_response.size() != 0 ? MatrixXd(s.static_response)
+                                                       : MatrixXd(reduced_static_response(HU1_, m.Kr, m.Brf));
     if (!psi.allFinite()) return status_ = Status::numerical_failure;  // Kr not positive definite
-    Eigen::LLT<Eigen::MatrixXd> rl(Rdd);
-    const Eigen::MatrixXd Linv = Eigen::MatrixXd(rl.matrixL()).triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nd_, nd_));
-    const Eigen::MatrixXd W = Linv * psi;
+    MatrixXd L;
+    if (!dense::cholesky(Rd, L)) return status_ = Status::invalid_noise;
+    const MatrixXd Linv = dense::lower_inverse(L);
+    const MatrixXd W = Linv * psi;
+    const dense::ThinSvd svd = dense::thin_svd(W);
     if (std::isinf(o.identification_force_sigma)) {
-      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(W);
-      Pres_ = Linv - W * cod.solve(Linv);
+      // (I - W W^+) L^-1, W W^+ = U_k U_k^T on the k = rank(W) nonzero singular values
+      const auto Uk = svd.U.leftCols(svd.rank);
+      Pres_ = MatrixXd(Linv - Uk * (Uk.transpose() * Linv));
     } else {
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(W, Eigen::ComputeThinU);
-      const Eigen::ArrayXd s2 = (o.identification_force_sigma * svd.singularValues().array()).square();
-      const Eigen::MatrixXd& U = svd.matrixU();
-      Pres_ = Linv + U * ((1.0 + s2).rsqrt() - 1.0).matrix().asDiagonal() * (U.transpose() * Linv);
+      const Eigen::ArrayXd s2 = (o.identification_force_sigma * svd.s.array()).square();
+      Pres_ = MatrixXd(Linv + svd.U * ((1.0 + s2).rsqrt() - 1.0).matrix().asDiagonal() * (svd.U.transpose() * Linv));
     }
-    xi_.setZero(r_); xid_.setZero(r_); f_.setZero(q_); res_.setZero(nd_); yd_.setZero(nd_);
-    W_.resize(nd_, nd_); if constexpr (ND == Eigen::Dynamic) wllt_ = Eigen::LLT<Mat<ND, ND>>(nd_); HtW_.resize(r_, nd_); A_.resize(r_, r_); if constexpr (R == Eigen::Dynamic) llt_ = Eigen::LLT<Mat<R, R>>(r_);
-    rhs_.resize(r_); out_.resize(U1_out_.rows());
+    xi_.setZero(r_); xid_.setZero(r_); f_.setZero(q_); res_.setZero(nd_); yd_.setZero(nd_); xf_.setZero(r_ + q_);
+    W_.resize(nd_, nd_); Hw_.resize(nd_, r_); A_.resize(r_, r_); rhs_.resize(r_); out_.resize(U1_out_.rows());
     steps_ = 0;
     return status_ = Status::ok;
   }
@@ -128,9 +137,11 @@ class StaticLeastSquaresCore {
     if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
     const auto yd = y.template segment<ND>(lay_.displacement_row(0), nd_);
     if (!mask.any()) {
-      xi_.noalias() = Gs_ * yd;
-      if (lay_.rates) xid_.noalias() = Gv_ * y.template segment<ND>(0, nd_);
-      f_.noalias() = Gf_ * xi_;
+      // [xi; f] = [G_s; G_f G_s] y_d: one product, f not waiting for xi (kernels.hpp)
+      product_into<Accumulate::assign>(xf_, Gxf_, yd);
+      xi_ = xf_.template head<R>(r_);
+      f_ = xf_.template segment<Q>(r_, q_);
+      if (lay_.rates) product_into<Accumulate::assign>(xid_, Gv_, y.template segment<ND>(0, nd_));
       if (opt_.compute_likelihood) score(yd);
       ++steps_;
       return Status::ok;
@@ -142,7 +153,7 @@ class StaticLeastSquaresCore {
     yd_ = yd;
     if (!masked_solve(Rd_, mask, lay_.displacement_row(0), y, xi_)) return Status::numerical_failure;
     if (lay_.rates && !masked_solve(Rv_, mask, 0, y, xid_)) return Status::numerical_failure;
-    f_.noalias() = Gf_ * xi_;
+    product_into<Accumulate::assign>(f_, Gf_, xi_);
     ++steps_;
     return Status::masked;
   }
@@ -154,12 +165,12 @@ class StaticLeastSquaresCore {
   const Mat<Q, Q>& force_covariance() const noexcept { return cov_f_; }
   const Mat<R, ND>& gain() const noexcept { return Gs_; }
   const Vec<times(3, NO)>& node_displacements() noexcept {
-    out_.noalias() = U1_out_ * xi_;
+    product_into<Accumulate::assign>(out_, U1_out_, xi_);
     return out_;
   }
   /// Smoothed output displacements x~ = Phi f^ of (3.5).
   const Vec<times(3, NO)>& smoothed_node_displacements() noexcept {
-    out_.noalias() = Phi_out_ * f_;
+    product_into<Accumulate::assign>(out_, Phi_out_, f_);
     return out_;
   }
   std::uint64_t rejections() const noexcept { return 0; }
@@ -175,52 +186,55 @@ class StaticLeastSquaresCore {
   void transfer_from(const Src&, const TM&) noexcept {}
 
  private:
-  template <class RD, class GS>
-  Status gain(const RD& Rb, GS& G) const {
-    const Eigen::MatrixXd Rbd = Rb;
-    Eigen::LLT<Eigen::MatrixXd> rl(Rbd);
-    if (rl.info() != Eigen::Success) return Status::invalid_noise;
+  /// (3.4): G = (U_1^T H^T Rb^-1 H U_1 + lambda Kr)^-1 U_1^T H^T Rb^-1.
+  Status gain(const Eigen::MatrixXd& Rb, Eigen::MatrixXd& G) const {
     const Eigen::MatrixXd H = HU1_;
-    const Eigen::MatrixXd RiH = rl.solve(H);
-    Eigen::LLT<Eigen::MatrixXd> al(H.transpose() * RiH + opt_.lambda * Eigen::MatrixXd(Kr_));
-    if (al.info() != Eigen::Success) return Status::numerical_failure;  // rank(H U_1) < r, lambda = 0
-    G = al.solve(RiH.transpose());
+    Eigen::MatrixXd RiH = H;
+    if (!dense::spd_solve(Rb, RiH)) return Status::invalid_noise;
+    const Eigen::MatrixXd A = H.transpose() * RiH + opt_.lambda * Eigen::MatrixXd(Kr_);
+    G = RiH.transpose();
+    if (!dense::spd_solve(A, G)) return Status::numerical_failure;  // rank(H U_1) < r, lambda = 0
     return Status::ok;
   }
 
   template <class DY>
   void score(const Eigen::MatrixBase<DY>& yd) noexcept {
-    res_.noalias() = Pres_ * yd;
+    product_into<Accumulate::assign>(res_, Pres_, yd);
     loglik_ = -0.5 * res_.squaredNorm();
   }
 
-  /// Weighted LS on the unmasked rows: R's masked block replaced by the identity and then
-  /// dropped from the weight, which is R_aa^-1 on the remaining rows exactly.
+  /// Weighted LS on the unmasked rows: R's masked block replaced by the identity (its coupling to
+  /// the other rows dropped), so the Cholesky factor L keeps the masked rows apart, and those rows
+  /// of H U_1 and y zeroed: with Hw = L^-1 H U_1, yw = L^-1 y the normal equations
+  /// (Hw^T Hw + lambda Kr) xi = Hw^T yw weigh the remaining rows by R_aa^-1 exactly. kernels.hpp's
+  /// column operations (no Eigen decomposition instantiated in the step, no allocation).
   template <class RB, class DY>
   bool masked_solve(const RB& Rb, ImuMask mask, int row0, const Eigen::MatrixBase<DY>& y, Vec<R>& out) noexcept {
     W_ = Rb;
+    Hw_ = HU1_;
     yd_ = y.template segment<ND>(row0, nd_);
     for (int i = 0; i < lay_.imus; ++i) {
       if (!mask.is_missing(i)) continue;
       W_.template middleRows<6>(6 * i).setZero();
       W_.template middleCols<6>(6 * i).setZero();
       W_.template block<6, 6>(6 * i, 6 * i).setIdentity();
+      Hw_.template middleRows<6>(6 * i).setZero();
       yd_.template segment<6>(6 * i).setZero();
     }
-    Eigen::LLT<Mat<ND, ND>>& wl = wllt_;
-    wl.compute(W_);
-    if (wl.info() != Eigen::Success) return false;
-    W_.setIdentity();
-    wl.solveInPlace(W_);  // W = R_m^-1
-    for (int i = 0; i < lay_.imus; ++i)
-      if (mask.is_missing(i)) W_.template block<6, 6>(6 * i, 6 * i).setZero();
-    HtW_.noalias() = HU1_.transpose() * W_;
-    A_ = opt_.lambda * Kr_;
-    A_.noalias() += HtW_ * HU1_;
-    llt_.compute(A_);
-    if (llt_.info() != Eigen::Success) return false;
-    rhs_.noalias() = HtW_ * yd_;
-    out = llt_.solve(rhs_);
+    if (!cholesky_in_place(W_)) return false;
+    for (int j = 0; j < r_; ++j) {
+      auto c = Hw_.col(j);
+      forward_substitute(W_, c);
+    }
+    forward_substitute(W_, yd_);
+    for (int j = 0; j < r_; ++j) {
+      for (int i = j; i < r_; ++i) A_(i, j) = Hw_.col(i).dot(Hw_.col(j)) + opt_.lambda * Kr_(i, j);
+      rhs_(j) = Hw_.col(j).dot(yd_);
+    }
+    if (!cholesky_in_place(A_)) return false;
+    forward_substitute(A_, rhs_);
+    back_substitute_transposed(A_, rhs_);
+    out = rhs_;
     return true;
   }
 
@@ -235,6 +249,7 @@ class StaticLeastSquaresCore {
   Mat<times(3, NO), Q> Phi_out_;
   Mat<ND, ND> Rd_, Rv_, Pres_;
   Mat<R, ND> Gs_, Gv_;
+  Mat<plus(R, Q), ND> Gxf_;  // [G_s; G_f G_s]
   Mat<R, R> cov_xi_;
   Mat<Q, Q> cov_f_;
   Vec<R> xi_, xid_;
@@ -243,11 +258,10 @@ class StaticLeastSquaresCore {
   double loglik_ = 0.0;
   // workspaces
   Vec<ND> res_, yd_;
-  Mat<ND, ND> W_;
-  Eigen::LLT<Mat<ND, ND>> wllt_;
-  Mat<R, ND> HtW_;
-  Mat<R, R> A_;
-  Eigen::LLT<Mat<R, R>> llt_;
+  Vec<plus(R, Q)> xf_;
+  Mat<ND, ND> W_;  // masked R, then its Cholesky factor
+  Mat<ND, R> Hw_;  // L^-1 H U_1 (masked_solve())
+  Mat<R, R> A_;    // normal equations, then their Cholesky factor
   Vec<R> rhs_;
   Vec<times(3, NO)> out_;
 };

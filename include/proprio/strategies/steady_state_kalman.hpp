@@ -16,14 +16,13 @@
 // subset, but stays stable in practice; use AugmentedKalman when IMUs drop out often).
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/LU>
 
 #include <cmath>
 #include <cstdint>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/dense.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -53,47 +52,51 @@ struct DareSolution {
   Status status = Status::not_initialized;
 };
 
-/// Filter DARE by doubling. F: n x n, H: m x n, Qw: n x n PSD, R: m x m SPD.
-inline DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H,
-                                      const Eigen::MatrixXd& Qw, const Eigen::MatrixXd& R,
-                                      int max_iterations = 100, double tolerance = 1e-12,
-                                      double residual_tolerance = 1e-8) {
+/// Filter DARE by doubling. F: n x n, H: m x n, Qw: n x n PSD, R: m x m SPD. Construction time
+/// (dynamic sizes, detail/dense.hpp; a template only so that it is compiled where it is called).
+template <int = 0>
+DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H,
+                               const Eigen::MatrixXd& Qw, const Eigen::MatrixXd& R,
+                               int max_iterations = 100, double tolerance = 1e-12,
+                               double residual_tolerance = 1e-8) {
+  using Eigen::MatrixXd;
   DareSolution out;
   const Eigen::Index n = F.rows();
-  Eigen::LLT<Eigen::MatrixXd> rllt(R);
-  if (rllt.info() != Eigen::Success) { out.status = Status::invalid_noise; return out; }
-  Eigen::MatrixXd A = F.transpose();
-  Eigen::MatrixXd G = H.transpose() * rllt.solve(H);
-  Eigen::MatrixXd X = Qw;
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  MatrixXd RiH = H;
+  if (!detail::dense::spd_solve(R, RiH)) { out.status = Status::invalid_noise; return out; }
+  MatrixXd A = F.transpose();
+  MatrixXd G = H.transpose() * RiH;
+  MatrixXd X = Qw;
+  const MatrixXd I = MatrixXd::Identity(n, n);
+  MatrixXd WAG(n, 2 * n);
   out.status = Status::not_converged;
   for (int k = 0; k < max_iterations; ++k) {
     out.iterations = k + 1;
-    Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + G * X);
-    const Eigen::MatrixXd WA = lu.solve(A);   // (I + G X)^-1 A
-    const Eigen::MatrixXd WG = lu.solve(G);   // (I + G X)^-1 G
-    const Eigen::MatrixXd Xn = X + A.transpose() * X * WA;
+    WAG << A, G;
+    detail::dense::general_solve_in_place(I + G * X, WAG);  // (I + G X)^-1 [A G]
+    const MatrixXd WA = WAG.leftCols(n), WG = WAG.rightCols(n);
+    const MatrixXd Xn = X + A.transpose() * X * WA;
     G = G + A * WG * A.transpose();
     A = A * WA;
     G = 0.5 * (G + G.transpose()).eval();
-    const Eigen::MatrixXd Xs = 0.5 * (Xn + Xn.transpose());
+    const MatrixXd Xs = 0.5 * (Xn + Xn.transpose());
     const double change = (Xs - X).norm() / std::max(Xs.norm(), 1e-300);
     X = Xs;
     if (!X.allFinite()) { out.status = Status::numerical_failure; return out; }
     if (change < tolerance) { out.status = Status::ok; break; }
   }
   // Validate on the DARE itself, whatever the iteration said.
-  const Eigen::MatrixXd S = H * X * H.transpose() + R;
-  Eigen::LLT<Eigen::MatrixXd> sllt(S);
-  if (sllt.info() != Eigen::Success) { out.status = Status::numerical_failure; return out; }
-  const Eigen::MatrixXd PHt = X * H.transpose();
-  const Eigen::MatrixXd ric = F * (X - PHt * sllt.solve(PHt.transpose())) * F.transpose() + Qw;
+  const MatrixXd S = H * X * H.transpose() + R;
+  const MatrixXd PHt = X * H.transpose();
+  MatrixXd SiHP = PHt.transpose();  // S^-1 H P
+  if (!detail::dense::spd_solve(S, SiHP)) { out.status = Status::numerical_failure; return out; }
+  const MatrixXd ric = F * (X - PHt * SiHP) * F.transpose() + Qw;
   out.residual = (ric - X).norm() / std::max(X.norm(), 1e-300);
   if (out.residual > residual_tolerance) out.status = Status::not_converged;
   else if (out.status == Status::not_converged) out.status = Status::ok;  // settled below tolerance
   out.P_prior = X;
   out.S = S;
-  out.K = sllt.solve(PHt.transpose()).transpose();
+  out.K = SiHP.transpose();
   out.P_post = X - out.K * PHt.transpose();
   out.P_post = 0.5 * (out.P_post + out.P_post.transpose()).eval();
   return out;
@@ -126,45 +129,48 @@ class SteadyStateKalmanCore {
     if (!(o.gate_probability > 0.0) || o.max_consecutive_rejections < 0 || o.max_doubling_iterations < 1)
       return status_ = Status::invalid_argument;
     opt_ = o;
-    A1_ = m.A1; Af_ = m.Af; Ap_ = m.Ap; U1_out_ = m.U1_out;
+    Ftop_.resize(z_, x_);
+    Ftop_ << m.A1, m.Af;
+    Ap_ = m.Ap; U1_out_ = m.U1_out;
     build_hz(s.HU1, lay_, Hz_);
-    Mat<X, X> F;
-    Mat<X, P> G;
+    // Construction-time linear algebra at dynamic sizes (detail/dense.hpp: one instantiation).
+    using Eigen::MatrixXd;
+    MatrixXd F, G;
     build_augmented(m, F, G);
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ny_, x_);
+    MatrixXd H = MatrixXd::Zero(ny_, x_);
     H.leftCols(z_) = Hz_;
-    Eigen::MatrixXd Qw = Eigen::MatrixXd::Zero(x_, x_);
+    MatrixXd Qw = MatrixXd::Zero(x_, x_);
     Qw.topLeftCorner(z_, z_) = n.Qz();
     Qw.bottomRightCorner(q_, q_) = n.Cf();
-    dare_ = solve_filter_dare(F, H, Qw, n.R(), o.max_doubling_iterations, o.tolerance, o.residual_tolerance);
+    dare_ = solve_filter_dare(F, H, Qw, MatrixXd(n.R()), o.max_doubling_iterations, o.tolerance, o.residual_tolerance);
     if (dare_.status != Status::ok) return status_ = dare_.status;
     K_ = dare_.K;
     P_ = dare_.P_post;
-    Eigen::LLT<Eigen::MatrixXd> sllt(dare_.S);
-    const Eigen::MatrixXd L = sllt.matrixL();
-    Linv_ = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(ny_, ny_));
-    logdetS_ = 0.0;
-    for (int i = 0; i < ny_; ++i) logdetS_ += 2.0 * std::log(L(i, i));
+    MatrixXd L;
+    if (!dense::cholesky(dare_.S, L)) return status_ = Status::numerical_failure;
+    Linv_ = dense::lower_inverse(L);
+    logdetS_ = dense::log_det_from_cholesky(L);
     gate_.resize(ny_ + 1);
     for (int d = 0; d <= ny_; ++d) gate_(d) = chi_square_quantile(d, o.gate_probability);
     // Compressed gain (header comment): the DARE solution and its full gain K are unchanged.
     nc_ = lay_.rates ? z_ : r_;
     c0_ = lay_.rates ? 0 : r_;
-    CompressedMeasurement<NY, NC, NW> cm;
-    if (Status st = cm.init(Mat<NY, NY>(n.R()), Hz_.template block<NY, NC>(0, c0_, ny_, nc_)); st != Status::ok)
-      return status_ = st;
-    const Eigen::MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + Eigen::MatrixXd(cm.Rc);
-    Eigen::LLT<Eigen::MatrixXd> cllt(Sc);
-    if (cllt.info() != Eigen::Success) return status_ = Status::numerical_failure;
+    CompressedMeasurement cm;
+    if (Status st = cm.init(MatrixXd(n.R()), MatrixXd(Hz_.middleCols(c0_, nc_))); st != Status::ok) return status_ = st;
+    const MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + cm.Rc;
     // The step whitens with constant matrices (update_compressed()): L_c^-1, [L_c^-1 C_c; L_w^T]
     // and K_c L_c, so that no triangular substitution (a chain of dependent divisions) is left.
-    const Eigen::MatrixXd Kc = cllt.solve(dare_.P_prior.middleCols(c0_, nc_).transpose()).transpose();
-    const Eigen::MatrixXd Lc = cllt.matrixL();
-    const Eigen::MatrixXd Lci = Lc.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(nc_, nc_));
+    MatrixXd Lc;
+    if (!dense::cholesky(Sc, Lc)) return status_ = Status::numerical_failure;
+    MatrixXd Kc = dare_.P_prior.middleCols(c0_, nc_).transpose();
+    dense::lower_solve_in_place(Lc, Kc);
+    dense::lower_transposed_solve_in_place(Lc, Kc);  // Sc^-1 P_c,x
+    const MatrixXd Lci = dense::lower_inverse(Lc);
     Lci_ = Lci;
-    CL_.resize(ny_, ny_);
-    CL_ << Lci * cm.Cc, cm.LwT;
-    Kw_ = Kc * Lc;
+    MatrixXd CL(ny_, ny_);
+    CL << Lci * cm.Cc, cm.LwT;
+    CL_ = CL;
+    Kw_ = MatrixXd(Kc.transpose() * Lc);
     Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
     wz_.resize(ny_);
     reset();
@@ -184,9 +190,8 @@ class SteadyStateKalmanCore {
     if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
     mask = clamp_mask(mask, lay_.imus);
     if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
-    // X^- = F X + G_p p (blockwise, F = [[A1, Af], [0, I]])
-    product_into<Accumulate::assign>(tz_, A1_, X_.template segment<Z>(0, z_));
-    product_into<Accumulate::add>(tz_, Af_, X_.template segment<Q>(z_, q_));
+    // X^- = F X + G_p p (blockwise, F = [[A1, Af], [0, I]]: one product with [A1 Af])
+    product_into<Accumulate::assign>(tz_, Ftop_, X_);
     if (p_ > 0) product_into<Accumulate::add>(tz_, Ap_, pr);
     Xp_.template segment<Z>(0, z_) = tz_;
     Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
@@ -226,7 +231,7 @@ class SteadyStateKalmanCore {
   const Mat<X, NY>& gain() const noexcept { return K_; }
   const DareSolution& dare() const noexcept { return dare_; }
   const Vec<times(3, NO)>& node_displacements() noexcept {
-    out_.noalias() = U1_out_ * xi();
+    product_into<Accumulate::assign>(out_, U1_out_, xi());
     return out_;
   }
   std::uint64_t rejections() const noexcept { return rejections_; }
@@ -241,8 +246,8 @@ class SteadyStateKalmanCore {
   template <class Src, class TM>
   void transfer_from(const Src& src, const TM& T) noexcept {
     X_.setZero();
-    X_.template segment<R>(0, r_).noalias() = T * src.xi_dot();
-    X_.template segment<R>(r_, r_).noalias() = T * src.xi();
+    product_into<Accumulate::assign>(X_.template segment<R>(0, r_), T, src.xi_dot());
+    product_into<Accumulate::assign>(X_.template segment<R>(r_, r_), T, src.xi());
     consecutive_ = 0;
     reacquiring_ = false;
   }
@@ -295,8 +300,7 @@ class SteadyStateKalmanCore {
   Options opt_{};
   MeasurementLayout lay_{};
   int r_ = 0, q_ = 0, p_ = 0, z_ = 0, x_ = 0, ny_ = 0;
-  Mat<Z, Z> A1_;
-  Mat<Z, Q> Af_;
+  Mat<Z, X> Ftop_;  // [A1 Af]
   Mat<Z, P> Ap_;
   Mat<times(3, NO), R> U1_out_;
   Mat<NY, Z> Hz_;

@@ -1,0 +1,351 @@
+// proprio online side, internal: the hot-path linear algebra of the strategies (products,
+// Cholesky factorization and triangular solves as column axpys at fixed or dynamic sizes, no
+// allocation, noexcept). Eigen/Core only. Not a public concept.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cmath>
+
+namespace proprio::detail {
+
+/// True when both sizes of the expression are known at compile time.
+template <class D>
+inline constexpr bool fixed_size_v = D::RowsAtCompileTime != Eigen::Dynamic && D::ColsAtCompileTime != Eigen::Dynamic;
+
+/// How product_into() combines a * b with its destination.
+enum class Accumulate { assign, add, subtract };
+
+/// A fixed-length column held as segments of 8k, 4, 2 and 1 entries. Eigen vectorizes a
+/// fixed-size vector with the largest packet whose size divides its length, so a 15-vector runs
+/// in 2-double (SSE) packets even with AVX-512 (7 packets and a scalar per operation); split as
+/// 8 + 4 + 2 + 1 it takes one AVX-512, one AVX and one SSE packet and a scalar. With SSE2 only
+/// the operation count is unchanged.
+template <int Rows>
+struct SplitColumn {
+  static constexpr int H = Rows - Rows % 8, R4 = (Rows % 8) >= 4 ? 4 : 0, R2 = (Rows % 4) >= 2 ? 2 : 0, R1 = Rows % 2;
+  static constexpr int O4 = H, O2 = H + R4, O1 = H + R4 + R2;
+  Eigen::Matrix<double, H, 1> h;
+  Eigen::Matrix<double, R4, 1> q4;
+  Eigen::Matrix<double, R2, 1> q2;
+  Eigen::Matrix<double, R1, 1> q1;
+
+  void zero() noexcept {
+    if constexpr (H > 0) h.setZero();
+    if constexpr (R4 > 0) q4.setZero();
+    if constexpr (R2 > 0) q2.setZero();
+    if constexpr (R1 > 0) q1.setZero();
+  }
+  template <class C>
+  void load(const C& c) noexcept {
+    if constexpr (H > 0) h = c.template segment<H>(0);
+    if constexpr (R4 > 0) q4 = c.template segment<R4>(O4);
+    if constexpr (R2 > 0) q2 = c.template segment<R2>(O2);
+    if constexpr (R1 > 0) q1 = c.template segment<R1>(O1);
+  }
+  /// c = this * s (s = 1: a plain store)
+  template <class C>
+  void store(C&& c, double s = 1.0) const noexcept {
+    if constexpr (H > 0) c.template segment<H>(0) = h * s;
+    if constexpr (R4 > 0) c.template segment<R4>(O4) = q4 * s;
+    if constexpr (R2 > 0) c.template segment<R2>(O2) = q2 * s;
+    if constexpr (R1 > 0) c.template segment<R1>(O1) = q1 * s;
+  }
+  /// this += s * c
+  template <class C>
+  void add(const C& c, double s) noexcept {
+    if constexpr (H > 0) h += c.template segment<H>(0) * s;
+    if constexpr (R4 > 0) q4 += c.template segment<R4>(O4) * s;
+    if constexpr (R2 > 0) q2 += c.template segment<R2>(O2) * s;
+    if constexpr (R1 > 0) q1 += c.template segment<R1>(O1) * s;
+  }
+  /// this += o
+  void add(const SplitColumn& o) noexcept {
+    if constexpr (H > 0) h += o.h;
+    if constexpr (R4 > 0) q4 += o.q4;
+    if constexpr (R2 > 0) q2 += o.q2;
+    if constexpr (R1 > 0) q1 += o.q1;
+  }
+  double operator()(Eigen::Index i) const noexcept {
+    if (i < O4) return h.coeff(i);
+    if (i < O2) return q4.coeff(i - O4);
+    if (i < O1) return q2.coeff(i - O2);
+    return q1.coeff(i - O1);
+  }
+};
+
+/// Columns of dst that product_into() accumulates together at fixed sizes: enough independent
+/// multiply-add chains to hide their latency (each column is rows / packet-size vector chains)
+/// while all accumulators stay in vector registers (SSE2, 16 registers: 1 column of 15 doubles;
+/// AVX2: 2; AVX-512, 32 registers: 4).
+template <int Rows>
+constexpr int product_block_columns() {
+  constexpr int packet = Eigen::internal::packet_traits<double>::size;
+  constexpr int regs = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS;
+  constexpr int per_column = (Rows + packet - 1) / packet;
+  constexpr int fit = (regs / 2) / (per_column > 0 ? per_column : 1);
+  return fit < 1 ? 1 : (fit > 4 ? 4 : fit);
+}
+
+/// Columns j0 .. j0 + NB - 1 of dst (Mode) a * b: each column of a is loaded once for the NB
+/// accumulators (product_into()).
+template <int NB, Accumulate Mode, class DD, class DA, class DB>
+void product_columns(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
+                     Eigen::Index j0) noexcept {
+  SplitColumn<DA::RowsAtCompileTime> acc[NB];
+  for (int c = 0; c < NB; ++c) {
+    if constexpr (Mode == Accumulate::assign) acc[c].zero();
+    else acc[c].load(dst.col(j0 + c));
+  }
+  for (Eigen::Index k = 0; k < a.cols(); ++k) {
+    for (int c = 0; c < NB; ++c) acc[c].add(a.col(k), Mode == Accumulate::subtract ? -b(k, j0 + c) : b(k, j0 + c));
+  }
+  for (int c = 0; c < NB; ++c) acc[c].store(dst.col(j0 + c));
+}
+
+/// Independent partial sums over k that product_into() keeps for a matrix-vector product with
+/// `rows` rows: one column of dst is a chain of a.cols() dependent multiply-adds (4 cycles each
+/// on this machine), so a 24 x 24 gain times a vector waited ~100 cycles on its own chain;
+/// nk chains cut that nk-fold while their accumulators fit in half the vector registers (at
+/// most 4). A function of the row count only, so that fixed and dynamic sizes split alike.
+constexpr int product_split_k(Eigen::Index rows) {
+  constexpr int packet = Eigen::internal::packet_traits<double>::size;
+  constexpr int regs = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS;
+  const Eigen::Index per_column = (rows + packet - 1) / packet;
+  const Eigen::Index fit = (regs / 2) / (per_column > 0 ? per_column : 1);
+  return fit < 1 ? 1 : (fit > 4 ? 4 : static_cast<int>(fit));
+}
+
+/// Sums the nk partial sums of product_into()'s matrix-vector path in its one order:
+/// (p0 + p1) + (p2 + p3), (p0 + p1) + p2, p0 + p1.
+template <class T>
+void reduce_partials(T* p, int nk) noexcept {
+  if (nk == 4) {
+    p[0].add(p[1]);
+    p[2].add(p[3]);
+    p[0].add(p[2]);
+  } else if (nk == 3) {
+    p[0].add(p[1]);
+    p[0].add(p[2]);
+  } else if (nk == 2) {
+    p[0].add(p[1]);
+  }
+}
+
+/// A scalar with SplitColumn's add(), for the dynamic-size path of reduce_partials().
+struct ScalarSum {
+  double v = 0.0;
+  void add(const ScalarSum& o) noexcept { v += o.v; }
+};
+
+/// dst = a * b, dst += a * b or dst -= a * b on the hot path.
+/// Why not Eigen's operator*: Eigen sends every product with a dimension >= 8
+/// (EIGEN_CACHEFRIENDLY_PRODUCT_THRESHOLD) whose sizes sum to >= 20 to its blocked GEMM/GEMV
+/// kernels, which pack both operands and loop over run-time sizes even for fixed-size matrices:
+/// at r = 6 (12 x 15 blocks) that took 75,000 instructions per AugmentedKalman step, 52 % of them
+/// in the GEMM micro-kernel and the packing (callgrind); Eigen's lazy (coefficient-based)
+/// product at these odd sizes broadcasts each coefficient of b once per packet of rows, about
+/// 3.4 instructions per multiply-add. Here, at fixed sizes, each column of dst is accumulated
+/// as axpys of whole columns of a (fixed-length vector operations: every coefficient of b is
+/// broadcast once, the column stays in registers). Dynamic sizes run the same axpys in place.
+/// `a` must be stored by columns (not a transposed view); dst must not alias a or b.
+template <Accumulate Mode, class DD, class DA, class DB>
+void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
+  auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
+  if constexpr (DA::ColsAtCompileTime == 0) {  // e.g. Ap of a model without chambers
+    if constexpr (Mode == Accumulate::assign) dst.setZero();
+  } else if constexpr (fixed_size_v<DA> && fixed_size_v<DB> && fixed_size_v<DD>) {
+    static_assert(!(DA::Flags & Eigen::RowMajorBit) || DA::ColsAtCompileTime == 1 || DA::RowsAtCompileTime == 1,
+                  "product_into: the left factor must be column-major (or a single row or column)");
+    if constexpr (DB::ColsAtCompileTime == 1) {
+      // matrix-vector: nk partial sums over k (product_split_k()), k in partial k % nk
+      constexpr int nk = product_split_k(DA::RowsAtCompileTime);
+      SplitColumn<DA::RowsAtCompileTime> acc[nk];
+      for (int c = 0; c < nk; ++c) acc[c].zero();
+      if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
+      const Eigen::Index n = a.cols();
+      Eigen::Index k = 0;
+      for (; k + nk <= n; k += nk)
+        for (int c = 0; c < nk; ++c) acc[c].add(a.col(k + c), Mode == Accumulate::subtract ? -b(k + c, 0) : b(k + c, 0));
+      for (int c = 0; k + c < n; ++c) acc[c].add(a.col(k + c), Mode == Accumulate::subtract ? -b(k + c, 0) : b(k + c, 0));
+      reduce_partials(acc, nk);
+      acc[0].store(dst.col(0));
+    } else {
+      constexpr int nb = product_block_columns<DA::RowsAtCompileTime>();
+      Eigen::Index j = 0;
+      for (; j + nb <= b.cols(); j += nb) product_columns<nb, Mode>(dst, a, b, j);
+      for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
+    }
+  } else if (b.cols() == 1) {
+    // Dynamic matrix-vector: the fixed path's partial sums, entry by entry, in its order.
+    const int nk = product_split_k(a.rows());
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      ScalarSum acc[4];
+      if constexpr (Mode != Accumulate::assign) acc[0].v = dst(i, 0);
+      for (Eigen::Index k = 0; k < a.cols(); ++k)
+        acc[k % nk].v += a(i, k) * (Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
+      reduce_partials(acc, nk);
+      dst(i, 0) = acc[0].v;
+    }
+  } else {
+    // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
+    // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      if constexpr (Mode == Accumulate::assign) dst.col(j).setZero();
+      for (Eigen::Index k = 0; k < a.cols(); ++k)
+        dst.col(j) += a.col(k) * (Mode == Accumulate::subtract ? -b(k, j) : b(k, j));
+    }
+  }
+}
+
+/// Column i of K in place: K.col(i) = (K.col(i) - sum_{k0 <= k < k1} coef(k) K.col(k)) * scale,
+/// in a fixed-size accumulator when the column length is known (dynamic sizes update in place:
+/// no allocation in a step). The column operation of the triangular solves below.
+template <class DK, class Coef>
+void column_axpys(Eigen::MatrixBase<DK>& K, Eigen::Index i, Eigen::Index k0, Eigen::Index k1, Coef&& coef,
+                  double scale) noexcept {
+  if constexpr (DK::RowsAtCompileTime != Eigen::Dynamic) {
+    SplitColumn<DK::RowsAtCompileTime> acc;
+    acc.load(K.col(i));
+    for (Eigen::Index k = k0; k < k1; ++k) acc.add(K.col(k), -coef(k));
+    acc.store(K.col(i), scale);
+  } else {
+    for (Eigen::Index k = k0; k < k1; ++k) K.col(i) += K.col(k) * (-coef(k));
+    K.col(i) *= scale;
+  }
+}
+
+/// Solves V L^T = B for V in place (V holds B on entry), L the lower triangle of `llt`
+/// (cholesky_in_place() or an Eigen LLT's matrixLLT()): V = B L^-T, column i of V from the columns
+/// before it, each accumulated as axpys of whole columns (fixed length at fixed sizes; Eigen's
+/// matrix-right-hand-side triangular solve goes through the GEMM blocking, see product_into()).
+/// With B = P H^T and S = H P H^T + R = L L^T this is the factor of the update P - V V^T.
+/// `inv_diag` receives 1 / L(i, i).
+template <class DK, class DL, class DD>
+void solve_right_lower_transposed(Eigen::MatrixBase<DK>& V, const Eigen::MatrixBase<DL>& llt,
+                                  Eigen::MatrixBase<DD>& inv_diag) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = 1.0 / llt(i, i);
+  for (Eigen::Index i = 0; i < n; ++i)
+    column_axpys(V, i, 0, i, [&](Eigen::Index k) { return llt(i, k); }, inv_diag(i));
+}
+
+/// Solves K S = B for K in place (K holds B on entry), S = L L^T with L the lower triangle of
+/// `llt`: K = B L^-T L^-1, solve_right_lower_transposed() and then K L = (B L^-T) column by
+/// column from the last. `inv_diag` receives 1 / L(i, i).
+template <class DK, class DL, class DD>
+void solve_right_llt(Eigen::MatrixBase<DK>& K, const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DD>& inv_diag) noexcept {
+  const Eigen::Index n = llt.rows();
+  solve_right_lower_transposed(K, llt, inv_diag);
+  for (Eigen::Index i = n - 1; i >= 0; --i)
+    column_axpys(K, i, i + 1, n, [&](Eigen::Index k) { return llt(k, i); }, inv_diag(i));
+}
+
+/// Copies the strict lower triangle of a square M onto its upper triangle: M exactly
+/// symmetric, whatever rounding (or fused multiply-adds) made the two triangles differ.
+template <class D>
+void mirror_lower(const Eigen::MatrixBase<D>& M_) noexcept {
+  auto& M = const_cast<Eigen::MatrixBase<D>&>(M_);  // Eigen's idiom for writable block arguments
+  for (Eigen::Index c = 1; c < M.cols(); ++c)
+    for (Eigen::Index i = 0; i < c; ++i) M(i, c) = M(c, i);
+}
+
+/// P = B - V V^T for a symmetric B (n x n) and V (n x m): the lower triangle in two
+/// product_into() blocks, columns [0, j) over all rows and the square [j, n) x [j, n)
+/// (j = n - n/2: 169 of the 225 entries at n = 15, each an m-term sum), then the strict upper
+/// triangle copied from the lower one, so that P is exactly symmetric whatever the compiler
+/// contracts into fused multiply-adds. P must not alias B or V.
+template <class DP, class DB, class DV>
+void symmetric_downdate(const Eigen::MatrixBase<DP>& P_, const Eigen::MatrixBase<DB>& B,
+                        const Eigen::MatrixBase<DV>& V) noexcept {
+  auto& P = const_cast<Eigen::MatrixBase<DP>&>(P_);  // Eigen's idiom for writable block arguments
+  constexpr int N = DV::RowsAtCompileTime;
+  constexpr int J = N == Eigen::Dynamic ? Eigen::Dynamic : N - N / 2;
+  constexpr int NJ = N == Eigen::Dynamic ? Eigen::Dynamic : N / 2;
+  const Eigen::Index n = V.rows(), j = n - n / 2, nj = n / 2;
+  P.template leftCols<J>(j) = B.template leftCols<J>(j);
+  product_into<Accumulate::subtract>(P.template leftCols<J>(j), V, V.template topRows<J>(j).transpose());
+  if (nj > 0) {
+    P.template block<NJ, NJ>(j, j, nj, nj) = B.template block<NJ, NJ>(j, j, nj, nj);
+    const auto Vb = V.template bottomRows<NJ>(nj);
+    product_into<Accumulate::subtract>(P.template block<NJ, NJ>(j, j, nj, nj), Vb, Vb.transpose());
+  }
+  mirror_lower(P);
+}
+
+/// In-place Cholesky factorization A = L L^T of a symmetric matrix (lower triangle read, L
+/// written over it; at fixed sizes the strict upper triangle is overwritten with intermediate
+/// values, so only the lower triangle of the result means anything). False when A is not
+/// numerically positive definite (a pivot <= 0 or NaN). Column by column (left-looking), each
+/// column accumulated as axpys of whole earlier columns in a fixed-size vector, so rows proceed
+/// in parallel: Eigen's LLT at these sizes runs its blocked GEMV for every column (4,400
+/// instructions for a 12 x 12 factor, about 300 multiply-adds), a scalar loop is bound by the
+/// latency of its dot products. The column is stored whole (vector stores): copying only its
+/// rows below the diagonal entry by entry cost a third of the factorization (callgrind).
+template <class D>
+bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if constexpr (D::RowsAtCompileTime != Eigen::Dynamic) {
+      // rows above j of acc mix L with the upper triangle: stored, never read (rows i >= j of
+      // acc combine rows i >= j > k of the earlier columns, all in the lower triangle)
+      SplitColumn<D::RowsAtCompileTime> acc;
+      acc.load(A.col(j));
+      for (Eigen::Index k = 0; k < j; ++k) acc.add(A.col(k), -A(j, k));
+      const double d = acc(j);
+      if (!(d > 0.0)) return false;
+      const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+      acc.store(A.col(j), inv);
+      A(j, j) = ljj;
+    } else {
+      const Eigen::Index m = n - j;
+      for (Eigen::Index k = 0; k < j; ++k) A.col(j).tail(m) += A.col(k).tail(m) * (-A(j, k));
+      const double d = A(j, j);
+      if (!(d > 0.0)) return false;
+      const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+      A(j, j) = ljj;
+      A.col(j).tail(m - 1) *= inv;
+    }
+  }
+  return true;
+}
+
+/// w = L^-1 w in place, L the lower triangle of `llt` (whitening of an innovation). Column
+/// oriented: after w(k) is final, its multiple of column k leaves all later entries at once (a
+/// vector operation), so the serial chain is n steps long, not n^2 / 2 dependent multiply-adds;
+/// Eigen's vector triangular solve runs its blocked GEMV at these sizes (see product_into()).
+template <class DL, class DW>
+void forward_substitute(const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DW>& w) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    w(k) /= llt(k, k);
+    w.tail(n - k - 1) -= llt.col(k).tail(n - k - 1) * w(k);
+  }
+}
+
+/// w = L^-T w in place, L the lower triangle of `llt` (the second half of a Cholesky solve;
+/// reads the lower triangle only, as forward_substitute()).
+template <class DL, class DW>
+void back_substitute_transposed(const Eigen::MatrixBase<DL>& llt, Eigen::MatrixBase<DW>& w) noexcept {
+  const Eigen::Index n = llt.rows();
+  for (Eigen::Index k = n - 1; k >= 0; --k)
+    w(k) = (w(k) - llt.col(k).tail(n - k - 1).dot(w.tail(n - k - 1))) / llt(k, k);
+}
+
+/// v^T v summed in one fixed order (four interleaved partial sums, (s0 + s1) + (s2 + s3)), the
+/// same at fixed and dynamic sizes: Eigen's squaredNorm() reduces fixed- and dynamic-size vectors
+/// in different orders, and the last-bit difference of the innovation statistic, through the
+/// forced update's inflation factor (augmented_kalman.hpp), moved the fixed and dynamic estimates
+/// 1e-8 apart after a state jump of the benchmark data (measured). Four chains, not one: the
+/// statistic of 24 rows is otherwise a chain of 24 dependent multiply-adds on the step's path.
+template <class D>
+double sum_of_squares(const Eigen::MatrixBase<D>& v) noexcept {
+  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  Eigen::Index i = 0;
+  for (; i + 3 < v.size(); i += 4)
+    for (int c = 0; c < 4; ++c) s[c] += v(i + c) * v(i + c);
+  for (int c = 0; i + c < v.size(); ++c) s[c] += v(i + c) * v(i + c);
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
+}  // namespace proprio::detail
