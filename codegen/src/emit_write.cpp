@@ -238,7 +238,8 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
        num(c.observability.augmented_dim) + " = 2r + q\n";
   s += "  static constexpr double lambda = " + num(c.lambda) + ";  ///< of (3.4), docs/codegen.md\n";
   s += "  static constexpr bool has_steady_state_gain = " + std::string(c.steady_state_gain.size() ? "true" : "false") + ";\n";
-  s += "  static constexpr double dare_residual = " + num(c.dare_residual) + ";\n";
+  // The DARE's residual is not written here: it is rounding (1e-16..1e-11), and a committed
+  // header must match a regeneration to the check's tolerance; it is in the --json summary.
   matrix_fn(s, "HU1", c.HU1, "6m x r: H U_1, H the rigid-plate measurement matrix (MATH.md (4.3))");
   matrix_fn(s, "static_response", c.static_response,
             "6m x q: H K^-1 A_e, the full model's static response at the sensors (displacement rows, MATH.md §5)");
