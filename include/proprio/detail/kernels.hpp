@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace proprio::detail {
 
@@ -117,26 +119,46 @@ constexpr int product_split_k(Eigen::Index rows) {
 }
 
 /// Sums the nk partial sums of product_into()'s matrix-vector path in its one order:
-/// (p0 + p1) + (p2 + p3), (p0 + p1) + p2, p0 + p1.
+/// (p0 + p1) + (p2 + p3), (p0 + p1) + p2, p0 + p1. T: SplitColumn or an Eigen vector.
 template <class T>
 void reduce_partials(T* p, int nk) noexcept {
+  auto add = [](T& x, const T& y) {
+    if constexpr (std::is_base_of_v<Eigen::MatrixBase<T>, T>) x += y;
+    else x.add(y);
+  };
   if (nk == 4) {
-    p[0].add(p[1]);
-    p[2].add(p[3]);
-    p[0].add(p[2]);
+    add(p[0], p[1]);
+    add(p[2], p[3]);
+    add(p[0], p[2]);
   } else if (nk == 3) {
-    p[0].add(p[1]);
-    p[0].add(p[2]);
+    add(p[0], p[1]);
+    add(p[0], p[2]);
   } else if (nk == 2) {
-    p[0].add(p[1]);
+    add(p[0], p[1]);
   }
 }
 
-/// A scalar with SplitColumn's add(), for the dynamic-size path of reduce_partials().
-struct ScalarSum {
-  double v = 0.0;
-  void add(const ScalarSum& o) noexcept { v += o.v; }
-};
+/// Rows i0 .. i0 + len - 1 (len <= 8) of dst (Mode) a * b for a vector b, in the partial sums
+/// of product_into()'s fixed-size matrix-vector path (the dynamic-size path).
+template <Accumulate Mode, class Chunk, class DD, class DA, class DB>
+void matvec_chunk(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
+                  Eigen::Index i0, Eigen::Index len) noexcept {
+  constexpr int L = Chunk::RowsAtCompileTime;
+  const int nk = product_split_k(a.rows());
+  const Eigen::Index n = a.cols();
+  Chunk acc[4];
+  for (int c = 0; c < nk; ++c) acc[c].setZero(len);
+  if constexpr (Mode != Accumulate::assign) acc[0] = dst.col(0).template segment<L>(i0, len);
+  auto axpy = [&](int c, Eigen::Index k) {
+    acc[c] += a.col(k).template segment<L>(i0, len) * (Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
+  };
+  Eigen::Index k = 0;
+  for (; k + nk <= n; k += nk)
+    for (int c = 0; c < nk; ++c) axpy(c, k + c);
+  for (int c = 0; k + c < n; ++c) axpy(c, k + c);
+  reduce_partials(acc, nk);
+  dst.col(0).template segment<L>(i0, len) = acc[0];
+}
 
 /// dst = a * b, dst += a * b or dst -= a * b on the hot path.
 /// Why not Eigen's operator*: Eigen sends every product with a dimension >= 8
@@ -177,16 +199,12 @@ void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>
       for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
     }
   } else if (b.cols() == 1) {
-    // Dynamic matrix-vector: the fixed path's partial sums, entry by entry, in its order.
-    const int nk = product_split_k(a.rows());
-    for (Eigen::Index i = 0; i < a.rows(); ++i) {
-      ScalarSum acc[4];
-      if constexpr (Mode != Accumulate::assign) acc[0].v = dst(i, 0);
-      for (Eigen::Index k = 0; k < a.cols(); ++k)
-        acc[k % nk].v += a(i, k) * (Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
-      reduce_partials(acc, nk);
-      dst(i, 0) = acc[0].v;
-    }
+    // Dynamic matrix-vector: the fixed path's partial sums in its order, over chunks of 8 rows
+    // held in stack vectors (no heap), so that every entry rounds as at fixed sizes.
+    const Eigen::Index rows = a.rows();
+    Eigen::Index i0 = 0;
+    for (; i0 + 8 <= rows; i0 += 8) matvec_chunk<Mode, Eigen::Matrix<double, 8, 1>>(dst, a, b, i0, 8);
+    if (i0 < rows) matvec_chunk<Mode, Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>>(dst, a, b, i0, rows - i0);
   } else {
     // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
     // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
