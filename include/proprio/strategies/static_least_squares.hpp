@@ -17,7 +17,8 @@
 //   -1/2 min_f |y_d - Psi f|^2_{R^-1} = -1/2 |(I - W W^+) L^-1 y_d|^2,  W = L^-1 Psi, L L^T = R_d,
 // the R^-1-orthogonal residual of y_d off the case's disturbance space (one constant matrix;
 // W W^+ = U_k U_k^T from the SVD on the numerically nonzero singular values, so a force
-// direction the sensors barely see does not blow it up). Every case leaves nd - rank(Psi) residual dimensions, so the scores compare.
+// direction the sensors barely see does not blow it up). Every case leaves nd - rank(Psi)
+// residual dimensions, so the scores compare.
 // With a force prior f ~ N(0, sigma_f^2 I) (Options::identification_force_sigma) the score is
 // the same minimum with the force's cost added:
 //   -1/2 min_f (|y_d - Psi f|^2_{R^-1} + |f|^2 / sigma_f^2) = -1/2 y_d^T (R_d + sigma_f^2 Psi Psi^T)^-1 y_d
