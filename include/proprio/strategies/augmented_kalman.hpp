@@ -154,7 +154,7 @@ bool pmi_structured(const MD& m) {
   const double tol = 1e-12 * std::max({1.0, m.A1.cwiseAbs().maxCoeff(), m.Af.size() ? m.Af.cwiseAbs().maxCoeff() : 0.0,
                                        m.Ap.size() ? m.Ap.cwiseAbs().maxCoeff() : 0.0});
   auto close = [tol](const auto& a, const auto& b) { return a.size() == 0 || (a - b).cwiseAbs().maxCoeff() <= tol; };
-  using MR = std::decay_t<decltype(m.Mr)>;  // fixed-size models: no heap at construction either
+  using MR = std::decay_t<decltype(m.Mr)>;  // the model's own type: no heap for this check
   const MR I = MR::Identity(r, r);
   return close(m.A1.bottomLeftCorner(r, r), h * (I + A11)) && close(m.A1.bottomRightCorner(r, r), I + h * A12) &&
          close(m.Af.bottomRows(r), h * m.Af.topRows(r)) && close(m.Ap.bottomRows(r), h * m.Ap.topRows(r));
