@@ -57,6 +57,13 @@ void lower_transposed_solve_in_place(const MatrixXd& L, MatrixXd& B) {
   }
 }
 
+/// B <- (L L^T)^-1 B with L the Cholesky factor of cholesky() (kept when it serves more).
+template <int = 0>
+void cholesky_solve_in_place(const MatrixXd& L, MatrixXd& B) {
+  lower_solve_in_place(L, B);
+  lower_transposed_solve_in_place(L, B);
+}
+
 /// L^-1 (the whitening matrix of a covariance L L^T).
 template <int = 0>
 MatrixXd lower_inverse(const MatrixXd& L) {
@@ -70,8 +77,7 @@ template <int = 0>
 bool spd_solve(const MatrixXd& A, MatrixXd& B) {
   MatrixXd L;
   if (!cholesky(A, L)) return false;
-  lower_solve_in_place(L, B);
-  lower_transposed_solve_in_place(L, B);
+  cholesky_solve_in_place(L, B);
   return true;
 }
 

@@ -118,6 +118,17 @@ constexpr int product_split_k(Eigen::Index rows) {
   return fit < 1 ? 1 : (fit > 4 ? 4 : static_cast<int>(fit));
 }
 
+/// The order of product_into()'s matrix-vector partial sums: axpy(c, k) adds term k to partial
+/// c = k % nk, k increasing within each partial. The fixed- and dynamic-size paths both run
+/// through this, so that they round alike.
+template <class Axpy>
+void for_each_term_by_partial(int nk, Eigen::Index n, Axpy&& axpy) noexcept {
+  Eigen::Index k = 0;
+  for (; k + nk <= n; k += nk)
+    for (int c = 0; c < nk; ++c) axpy(c, k + c);
+  for (int c = 0; k + c < n; ++c) axpy(c, k + c);
+}
+
 /// Sums the nk partial sums of product_into()'s matrix-vector path in its one order:
 /// (p0 + p1) + (p2 + p3), (p0 + p1) + p2, p0 + p1. T: SplitColumn or an Eigen vector.
 template <class T>
@@ -149,13 +160,9 @@ void matvec_chunk(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, co
   Chunk acc[4];
   for (int c = 0; c < nk; ++c) acc[c].setZero(len);
   if constexpr (Mode != Accumulate::assign) acc[0] = dst.col(0).template segment<L>(i0, len);
-  auto axpy = [&](int c, Eigen::Index k) {
+  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k) {
     acc[c] += a.col(k).template segment<L>(i0, len) * (Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
-  };
-  Eigen::Index k = 0;
-  for (; k + nk <= n; k += nk)
-    for (int c = 0; c < nk; ++c) axpy(c, k + c);
-  for (int c = 0; k + c < n; ++c) axpy(c, k + c);
+  });
   reduce_partials(acc, nk);
   dst.col(0).template segment<L>(i0, len) = acc[0];
 }
@@ -180,16 +187,14 @@ void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>
     static_assert(!(DA::Flags & Eigen::RowMajorBit) || DA::ColsAtCompileTime == 1 || DA::RowsAtCompileTime == 1,
                   "product_into: the left factor must be column-major (or a single row or column)");
     if constexpr (DB::ColsAtCompileTime == 1) {
-      // matrix-vector: nk partial sums over k (product_split_k()), k in partial k % nk
+      // matrix-vector: nk partial sums over k (product_split_k(), for_each_term_by_partial())
       constexpr int nk = product_split_k(DA::RowsAtCompileTime);
       SplitColumn<DA::RowsAtCompileTime> acc[nk];
       for (int c = 0; c < nk; ++c) acc[c].zero();
       if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
-      const Eigen::Index n = a.cols();
-      Eigen::Index k = 0;
-      for (; k + nk <= n; k += nk)
-        for (int c = 0; c < nk; ++c) acc[c].add(a.col(k + c), Mode == Accumulate::subtract ? -b(k + c, 0) : b(k + c, 0));
-      for (int c = 0; k + c < n; ++c) acc[c].add(a.col(k + c), Mode == Accumulate::subtract ? -b(k + c, 0) : b(k + c, 0));
+      for_each_term_by_partial(nk, a.cols(), [&](int c, Eigen::Index k) {
+        acc[c].add(a.col(k), Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
+      });
       reduce_partials(acc, nk);
       acc[0].store(dst.col(0));
     } else {

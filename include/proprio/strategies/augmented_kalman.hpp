@@ -122,15 +122,13 @@ struct CompressedMeasurement {
     MatrixXd Lr;
     if (!dense::cholesky(R, Lr)) return Status::invalid_noise;
     MatrixXd Rinv = MatrixXd::Identity(ny, ny);
-    dense::lower_solve_in_place(Lr, Rinv);
-    dense::lower_transposed_solve_in_place(Lr, Rinv);
+    dense::cholesky_solve_in_place(Lr, Rinv);
     const MatrixXd RinvHc = Rinv * Hc;
     const MatrixXd info = Hc.transpose() * RinvHc;
     MatrixXd Li;
     if (!dense::cholesky(info, Li)) return Status::numerical_failure;  // H U_1 rank deficient
     MatrixXd Rc0 = MatrixXd::Identity(nc, nc);
-    dense::lower_solve_in_place(Li, Rc0);
-    dense::lower_transposed_solve_in_place(Li, Rc0);
+    dense::cholesky_solve_in_place(Li, Rc0);
     Rc = 0.5 * (Rc0 + Rc0.transpose());
     Cc = Rc * RinvHc.transpose();
     const MatrixXd W = Rinv - RinvHc * Cc;

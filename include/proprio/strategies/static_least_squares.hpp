@@ -151,7 +151,6 @@ class StaticLeastSquaresCore {
       ++steps_;
       return Status::predict_only;  // nothing measured: keep the last estimate
     }
-    yd_ = yd;
     if (!masked_solve(Rd_, mask, lay_.displacement_row(0), y, xi_)) return Status::numerical_failure;
     if (lay_.rates && !masked_solve(Rv_, mask, 0, y, xid_)) return Status::numerical_failure;
     product_into<Accumulate::assign>(f_, Gf_, xi_);

@@ -160,17 +160,17 @@ class SteadyStateKalmanCore {
     const MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + cm.Rc;
     // The step whitens with constant matrices (update_compressed()): L_c^-1, [L_c^-1 C_c; L_w^T]
     // and K_c L_c, so that no triangular substitution (a chain of dependent divisions) is left.
+    // K_c L_c = P_x,c S_c^-1 L_c = P_x,c L_c^-T: one triangular solve.
     MatrixXd Lc;
     if (!dense::cholesky(Sc, Lc)) return status_ = Status::numerical_failure;
-    MatrixXd Kc = dare_.P_prior.middleCols(c0_, nc_).transpose();
-    dense::lower_solve_in_place(Lc, Kc);
-    dense::lower_transposed_solve_in_place(Lc, Kc);  // Sc^-1 P_c,x
+    MatrixXd KwT = dare_.P_prior.middleCols(c0_, nc_).transpose();
+    dense::lower_solve_in_place(Lc, KwT);  // L_c^-1 P_c,x
     const MatrixXd Lci = dense::lower_inverse(Lc);
     Lci_ = Lci;
     MatrixXd CL(ny_, ny_);
     CL << Lci * cm.Cc, cm.LwT;
     CL_ = CL;
-    Kw_ = MatrixXd(Kc.transpose() * Lc);
+    Kw_ = KwT.transpose();
     Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
     wz_.resize(ny_);
     reset();
