@@ -14,14 +14,21 @@
 
 namespace proprio::detail {
 
+/// Every entry of v is finite: v - v is 0 for a finite entry and NaN for NaN or +-Inf, and the
+/// NaN survives the sum (vectorized; Eigen's allFinite() tests entry by entry with a branch each).
+template <class D>
+EIGEN_ALWAYS_INLINE bool all_finite(const Eigen::MatrixBase<D>& v) noexcept {
+  return (v.array() - v.array()).sum() == 0.0;
+}
+
 /// All rows of y that belong to unmasked IMUs are finite (masked rows may hold anything).
 template <class D>
 bool measurement_finite(const Eigen::MatrixBase<D>& y, const MeasurementLayout& lay, ImuMask mask) noexcept {
-  if (!mask.any()) return y.allFinite();
+  if (!mask.any()) return all_finite(y);
   for (int i = 0; i < lay.imus; ++i) {
     if (mask.is_missing(i)) continue;
-    if (!y.template segment<6>(lay.displacement_row(i)).allFinite()) return false;
-    if (lay.rates && !y.template segment<6>(lay.velocity_row(i)).allFinite()) return false;
+    if (!all_finite(y.template segment<6>(lay.displacement_row(i)))) return false;
+    if (lay.rates && !all_finite(y.template segment<6>(lay.velocity_row(i)))) return false;
   }
   return true;
 }

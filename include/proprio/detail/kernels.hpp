@@ -32,14 +32,14 @@ struct SplitColumn {
   Eigen::Matrix<double, R2, 1> q2;
   Eigen::Matrix<double, R1, 1> q1;
 
-  void zero() noexcept {
+  EIGEN_ALWAYS_INLINE void zero() noexcept {
     if constexpr (H > 0) h.setZero();
     if constexpr (R4 > 0) q4.setZero();
     if constexpr (R2 > 0) q2.setZero();
     if constexpr (R1 > 0) q1.setZero();
   }
   template <class C>
-  void load(const C& c) noexcept {
+  EIGEN_ALWAYS_INLINE void load(const C& c) noexcept {
     if constexpr (H > 0) h = c.template segment<H>(0);
     if constexpr (R4 > 0) q4 = c.template segment<R4>(O4);
     if constexpr (R2 > 0) q2 = c.template segment<R2>(O2);
@@ -47,22 +47,30 @@ struct SplitColumn {
   }
   /// c = this * s (s = 1: a plain store)
   template <class C>
-  void store(C&& c, double s = 1.0) const noexcept {
+  EIGEN_ALWAYS_INLINE void store(C&& c, double s = 1.0) const noexcept {
     if constexpr (H > 0) c.template segment<H>(0) = h * s;
     if constexpr (R4 > 0) c.template segment<R4>(O4) = q4 * s;
     if constexpr (R2 > 0) c.template segment<R2>(O2) = q2 * s;
     if constexpr (R1 > 0) c.template segment<R1>(O1) = q1 * s;
   }
+  /// this = s * c
+  template <class C>
+  EIGEN_ALWAYS_INLINE void set(const C& c, double s) noexcept {
+    if constexpr (H > 0) h = c.template segment<H>(0) * s;
+    if constexpr (R4 > 0) q4 = c.template segment<R4>(O4) * s;
+    if constexpr (R2 > 0) q2 = c.template segment<R2>(O2) * s;
+    if constexpr (R1 > 0) q1 = c.template segment<R1>(O1) * s;
+  }
   /// this += s * c
   template <class C>
-  void add(const C& c, double s) noexcept {
+  EIGEN_ALWAYS_INLINE void add(const C& c, double s) noexcept {
     if constexpr (H > 0) h += c.template segment<H>(0) * s;
     if constexpr (R4 > 0) q4 += c.template segment<R4>(O4) * s;
     if constexpr (R2 > 0) q2 += c.template segment<R2>(O2) * s;
     if constexpr (R1 > 0) q1 += c.template segment<R1>(O1) * s;
   }
   /// this += o
-  void add(const SplitColumn& o) noexcept {
+  EIGEN_ALWAYS_INLINE void add(const SplitColumn& o) noexcept {
     if constexpr (H > 0) h += o.h;
     if constexpr (R4 > 0) q4 += o.q4;
     if constexpr (R2 > 0) q2 += o.q2;
@@ -92,7 +100,7 @@ constexpr int product_block_columns() {
 /// Columns j0 .. j0 + NB - 1 of dst (Mode) a * b: each column of a is loaded once for the NB
 /// accumulators (product_into()).
 template <int NB, Accumulate Mode, class DD, class DA, class DB>
-void product_columns(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
+EIGEN_ALWAYS_INLINE void product_columns(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
                      Eigen::Index j0) noexcept {
   SplitColumn<DA::RowsAtCompileTime> acc[NB];
   for (int c = 0; c < NB; ++c) {
@@ -118,21 +126,24 @@ constexpr int product_split_k(Eigen::Index rows) {
   return fit < 1 ? 1 : (fit > 4 ? 4 : static_cast<int>(fit));
 }
 
-/// The order of product_into()'s matrix-vector partial sums: axpy(c, k) adds term k to partial
-/// c = k % nk, k increasing within each partial. The fixed- and dynamic-size paths both run
-/// through this, so that they round alike.
+/// The order of product_into()'s matrix-vector partial sums: axpy(c, k, first) adds term k to
+/// partial c = k % nk, k increasing within each partial; `first` marks each partial's first term
+/// (which may assign instead: 0 + t rounds as t, and the accumulators start in registers rather
+/// than as zeros stored and loaded back). Partials c >= n get no term. The fixed- and
+/// dynamic-size paths both run through this, so that they round alike.
 template <class Axpy>
-void for_each_term_by_partial(int nk, Eigen::Index n, Axpy&& axpy) noexcept {
+EIGEN_ALWAYS_INLINE void for_each_term_by_partial(int nk, Eigen::Index n, Axpy&& axpy) noexcept {
   Eigen::Index k = 0;
-  for (; k + nk <= n; k += nk)
-    for (int c = 0; c < nk; ++c) axpy(c, k + c);
-  for (int c = 0; k + c < n; ++c) axpy(c, k + c);
+  for (int c = 0; c < nk && c < n; ++c) axpy(c, c, true);
+  for (k = nk; k + nk <= n; k += nk)
+    for (int c = 0; c < nk; ++c) axpy(c, k + c, false);
+  for (int c = 0; k + c < n; ++c) axpy(c, k + c, false);
 }
 
 /// Sums the nk partial sums of product_into()'s matrix-vector path in its one order:
 /// (p0 + p1) + (p2 + p3), (p0 + p1) + p2, p0 + p1. T: SplitColumn or an Eigen vector.
 template <class T>
-void reduce_partials(T* p, int nk) noexcept {
+EIGEN_ALWAYS_INLINE void reduce_partials(T* p, int nk) noexcept {
   auto add = [](T& x, const T& y) {
     if constexpr (std::is_base_of_v<Eigen::MatrixBase<T>, T>) x += y;
     else x.add(y);
@@ -158,10 +169,12 @@ void matvec_chunk(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, co
   const int nk = product_split_k(a.rows());
   const Eigen::Index n = a.cols();
   Chunk acc[4];
-  for (int c = 0; c < nk; ++c) acc[c].setZero(len);
+  for (int c = static_cast<int>(std::min<Eigen::Index>(n, nk)); c < nk; ++c) acc[c].setZero(len);
   if constexpr (Mode != Accumulate::assign) acc[0] = dst.col(0).template segment<L>(i0, len);
-  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k) {
-    acc[c] += a.col(k).template segment<L>(i0, len) * (Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
+  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
+    const double bk = Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0);
+    if (first && (Mode == Accumulate::assign || c > 0)) acc[c] = a.col(k).template segment<L>(i0, len) * bk;
+    else acc[c] += a.col(k).template segment<L>(i0, len) * bk;
   });
   reduce_partials(acc, nk);
   dst.col(0).template segment<L>(i0, len) = acc[0];
@@ -179,7 +192,7 @@ void matvec_chunk(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, co
 /// broadcast once, the column stays in registers). Dynamic sizes run the same axpys in place.
 /// `a` must be stored by columns (not a transposed view); dst must not alias a or b.
 template <Accumulate Mode, class DD, class DA, class DB>
-void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
+EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
   auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
   if constexpr (DA::ColsAtCompileTime == 0) {  // e.g. Ap of a model without chambers
     if constexpr (Mode == Accumulate::assign) dst.setZero();
@@ -189,11 +202,14 @@ void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>
     if constexpr (DB::ColsAtCompileTime == 1) {
       // matrix-vector: nk partial sums over k (product_split_k(), for_each_term_by_partial())
       constexpr int nk = product_split_k(DA::RowsAtCompileTime);
+      constexpr int n = DA::ColsAtCompileTime;
       SplitColumn<DA::RowsAtCompileTime> acc[nk];
-      for (int c = 0; c < nk; ++c) acc[c].zero();
+      for (int c = n < nk ? n : nk; c < nk; ++c) acc[c].zero();
       if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
-      for_each_term_by_partial(nk, a.cols(), [&](int c, Eigen::Index k) {
-        acc[c].add(a.col(k), Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0));
+      for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
+        const double bk = Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0);
+        if (first && (Mode == Accumulate::assign || c > 0)) acc[c].set(a.col(k), bk);
+        else acc[c].add(a.col(k), bk);
       });
       reduce_partials(acc, nk);
       acc[0].store(dst.col(0));
@@ -362,13 +378,13 @@ void back_substitute_transposed(const Eigen::MatrixBase<DL>& llt, Eigen::MatrixB
 /// 1e-8 apart after a state jump of the benchmark data (measured). Four chains, not one: the
 /// statistic of 24 rows is otherwise a chain of 24 dependent multiply-adds on the step's path.
 template <class D>
-double sum_of_squares(const Eigen::MatrixBase<D>& v) noexcept {
-  double s[4] = {0.0, 0.0, 0.0, 0.0};
+EIGEN_ALWAYS_INLINE double sum_of_squares(const Eigen::MatrixBase<D>& v) noexcept {
+  // chain c = i % 4 as one 4-wide vector (the same order at fixed and dynamic sizes)
+  Eigen::Array4d s = Eigen::Array4d::Zero();
   Eigen::Index i = 0;
-  for (; i + 3 < v.size(); i += 4)
-    for (int c = 0; c < 4; ++c) s[c] += v(i + c) * v(i + c);
-  for (int c = 0; i + c < v.size(); ++c) s[c] += v(i + c) * v(i + c);
-  return (s[0] + s[1]) + (s[2] + s[3]);
+  for (; i + 3 < v.size(); i += 4) s += v.template segment<4>(i).array().square();
+  for (int c = 0; i + c < v.size(); ++c) s(c) += v(i + c) * v(i + c);
+  return (s(0) + s(1)) + (s(2) + s(3));
 }
 
 }  // namespace proprio::detail

@@ -244,7 +244,7 @@ class AugmentedKalmanCore {
     if (status_ != Status::ok) return Status::not_initialized;
     if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
     mask = clamp_mask(mask, lay_.imus);
-    if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
+    if (!measurement_finite(y, lay_, mask) || !all_finite(pr)) return Status::rejected_nan;
     predict(pr);
     const int active = active_rows(lay_, mask);
     Status st;

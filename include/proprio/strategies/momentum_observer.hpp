@@ -95,7 +95,7 @@ class MomentumObserverCore {
                  const Eigen::MatrixBase<DP>& pr) noexcept {
     if (status_ != Status::ok) return Status::not_initialized;
     if (xi.size() != r_ || xi_dot.size() != r_ || pr.size() != p_) return Status::size_mismatch;
-    if (!xi.allFinite() || !xi_dot.allFinite() || !pr.allFinite()) return Status::rejected_nan;
+    if (!all_finite(xi) || !all_finite(xi_dot) || !all_finite(pr)) return Status::rejected_nan;
     xid_ = xi_dot;
     integrate(xi, pr);
     return Status::ok;

@@ -135,7 +135,7 @@ class StaticLeastSquaresCore {
     if (status_ != Status::ok) return Status::not_initialized;
     if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
     mask = clamp_mask(mask, lay_.imus);
-    if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
+    if (!measurement_finite(y, lay_, mask) || !all_finite(pr)) return Status::rejected_nan;
     const auto yd = y.template segment<ND>(lay_.displacement_row(0), nd_);
     if (!mask.any()) {
       // [xi; f] = [G_s; G_f G_s] y_d: one product, f not waiting for xi (kernels.hpp)
