@@ -308,10 +308,44 @@ TEST(SteadyStateKalman, CompressedStepIsExact) {
   same_samples([&](int k, Vec<24> y, const Vec<2>& p) {
     if (k == 300) y(3) += 1.0;  // an outlier: both gates must fire
     ASSERT_EQ(a.step(y, p), b.step(y, p)) << "step " << k;
-    ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
+    // the whole nu^T S^-1 nu enters the likelihood on both paths; the fast path's gate tests its
+    // in-range part only (steady_state_kalman.hpp), never more than the whole
+    ASSERT_NEAR(a.core().last_log_likelihood(), b.core().last_log_likelihood(),
+                1e-8 * std::abs(b.core().last_log_likelihood()));
+    ASSERT_LE(a.core().last_nis(), b.core().last_nis() * (1.0 + 1e-8));
   });
   EXPECT_EQ(a.core().rejections(), 1u);
   EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
+}
+
+TEST(SteadyStateKalman, FastPathGatesOnThePartThatMovesTheState) {
+  // A disturbance d with K d = 0 (orthogonal to the measurement's range, R = sigma^2 I) changes
+  // nothing in the steady-state estimate: the fast path takes the sample, the same estimate as
+  // without d, while the full statistic of the general path rejects it.
+  SteadyStateKalmanOptions full;
+  full.compress_measurement = false;
+  SynSS a(syn_noise()), b(syn_noise(), full);
+  same_samples([&](int k, const Vec<24>& y, const Vec<2>& p) {
+    if (k < 499) {
+      ASSERT_EQ(a.step(y, p), Status::ok) << "step " << k;
+      ASSERT_EQ(b.step(y, p), Status::ok) << "step " << k;
+      return;
+    }
+    const Eigen::MatrixXd Kt = a.core().gain().transpose();
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Kt, Eigen::ComputeFullU);
+    const Eigen::Index rank = (svd.singularValues().array() > 1e-9 * svd.singularValues()(0)).count();
+    ASSERT_EQ(rank, 8);  // 2r: the compressed rows [xi'; xi]
+    const Eigen::MatrixXd U = svd.matrixU().leftCols(rank);
+    Vec<24> d = Vec<24>::LinSpaced(-1.0, 2.0);
+    d -= U * (U.transpose() * d);
+    d *= 0.05 / d.norm();  // 500 sigma
+    SynSS plain = a;
+    ASSERT_EQ(plain.step(y, p), Status::ok);
+    EXPECT_EQ(a.step(y + d, p), Status::ok);
+    EXPECT_LT((a.core().state() - plain.core().state()).norm(), 1e-9 * plain.core().state().norm());
+    EXPECT_NEAR(a.core().last_nis(), plain.core().last_nis(), 1e-6 * plain.core().last_nis());
+    EXPECT_EQ(b.step(y + d, p), Status::outlier_rejected);
+  });
 }
 
 TEST(AugmentedKalman, GateRejectsOutliersAndCounts) {

@@ -7,10 +7,16 @@
 // A step is then X^- = F X + G_p p, X = X^- + K (y - H X^-): no covariance work at all.
 // Fast path (no IMU masked): the measurement compression of augmented_kalman.hpp, K y = K_c z_m
 // with z_m = C_c y and K_c = P^- Hc^T (Hc P^- Hc^T + R_c)^-1, the same gain on the 2r-row
-// sufficient statistic; the innovation statistic nu_c^T S_c^-1 nu_c + |L_w^T y|^2 is exact too.
-// The step whitens with constant matrices (L_c^-1 and [L_c^-1 C_c; L_w^T], precomputed), so no
-// triangular substitution is left in it (update_compressed()); the DARE is the same.
-// Gate: a persistent change (max_consecutive_rejections in a row) opens it until a sample
+// sufficient statistic; nu^T S^-1 nu = nu_c^T S_c^-1 nu_c + |L_w^T y|^2 exactly.
+// The step whitens with constant matrices (L_c^-1 C_c, L_w^T and L_c^-1 F_c, precomputed), so
+// no triangular substitution is left in it (update_compressed()); the DARE is the same.
+// Gate: on the fast path it tests the in-range part nu_c^T S_c^-1 nu_c (nc degrees of freedom),
+// the part of the innovation that moves the state: with a constant gain the rest,
+// |L_w^T y|^2, changes nothing in the estimate, and leaving it out halves the step's whitening
+// (r = 6, two IMUs: 12 of 24 rows). It is computed when the log-likelihood is (switching bank:
+// the cases' residuals differ). The general path (an IMU masked, or compress_measurement off)
+// gates on the whole nu^T S^-1 nu (dof: the active rows). last_nis() is the statistic tested.
+// A persistent change (max_consecutive_rejections in a row) opens the gate until a sample
 // passes again (see gate()).
 // Masked IMUs: their innovation rows are zeroed (the full-set gain is then not optimal for the
 // subset, but stays stable in practice; use AugmentedKalman when IMUs drop out often).
@@ -129,9 +135,7 @@ class SteadyStateKalmanCore {
     if (!(o.gate_probability > 0.0) || o.max_consecutive_rejections < 0 || o.max_doubling_iterations < 1)
       return status_ = Status::invalid_argument;
     opt_ = o;
-    Ftop_.resize(z_, x_);
-    Ftop_ << m.A1, m.Af;
-    Ap_ = m.Ap; U1_out_ = m.U1_out;
+    U1_out_ = m.U1_out;
     build_hz(s.HU1, lay_, Hz_);
     // Construction-time linear algebra at dynamic sizes (detail/dense.hpp: one instantiation).
     using Eigen::MatrixXd;
@@ -158,21 +162,35 @@ class SteadyStateKalmanCore {
     CompressedMeasurement cm;
     if (Status st = cm.init(MatrixXd(n.R()), MatrixXd(Hz_.middleCols(c0_, nc_))); st != Status::ok) return status_ = st;
     const MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + cm.Rc;
-    // The step whitens with constant matrices (update_compressed()): L_c^-1, [L_c^-1 C_c; L_w^T]
-    // and K_c L_c, so that no triangular substitution (a chain of dependent divisions) is left.
-    // K_c L_c = P_x,c S_c^-1 L_c = P_x,c L_c^-T: one triangular solve.
+    // The step whitens with constant matrices (update_compressed()), so that no triangular
+    // substitution (a chain of dependent divisions) is left: L_c^-1 C_c and L_w^T for y, the
+    // prediction's whitened compressed rows L_c^-1 (F X + G_p p)_c stacked under F's top rows
+    // (one product, no wait for X^- before whitening it), and K_c L_c = P_x,c L_c^-T (one
+    // triangular solve).
     MatrixXd Lc;
     if (!dense::cholesky(Sc, Lc)) return status_ = Status::numerical_failure;
     MatrixXd KwT = dare_.P_prior.middleCols(c0_, nc_).transpose();
     dense::lower_solve_in_place(Lc, KwT);  // L_c^-1 P_c,x
     const MatrixXd Lci = dense::lower_inverse(Lc);
-    Lci_ = Lci;
-    MatrixXd CL(ny_, ny_);
-    CL << Lci * cm.Cc, cm.LwT;
-    CL_ = CL;
-    Kw_ = KwT.transpose();
-    Xp_.resize(x_); tz_.resize(z_); nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
-    wz_.resize(ny_);
+    MatrixXd Ftop(z_, x_);
+    Ftop << m.A1, m.Af;
+    MatrixXd Fs(z_ + nc_, x_);
+    Fs.topRows(z_) = Ftop;
+    Fs.bottomRows(nc_) = Lci * Ftop.middleRows(c0_, nc_);
+    Fs_ = Fs;
+    const MatrixXd Ap = m.Ap;
+    MatrixXd Aps(z_ + nc_, p_);
+    Aps.topRows(z_) = Ap;
+    Aps.bottomRows(nc_) = Lci * Ap.middleRows(c0_, nc_);
+    Aps_ = Aps;
+    CLc_ = Lci * cm.Cc;
+    LwT_ = cm.LwT;
+    // K_c L_c with zero rows up to XK (a multiple of 4): each of its columns is then whole
+    // vector packets (15 rows took 8 + 4 + 2 + 1 entries per column, 16 take 8 + 8).
+    Kw_.setZero(XK == Eigen::Dynamic ? x_ : XK, nc_);
+    Kw_.topRows(x_) = KwT.transpose();
+    t_.resize(z_ + nc_); wc_.resize(nc_); ww_.resize(ny_ - nc_); dx_.resize(Kw_.rows());
+    nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
     reset();
     return status_ = Status::ok;
   }
@@ -189,21 +207,18 @@ class SteadyStateKalmanCore {
     if (status_ != Status::ok) return Status::not_initialized;
     if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
     mask = clamp_mask(mask, lay_.imus);
-    if (!measurement_finite(y, lay_, mask) || !pr.allFinite()) return Status::rejected_nan;
-    // X^- = F X + G_p p (blockwise, F = [[A1, Af], [0, I]]: one product with [A1 Af])
-    product_into<Accumulate::assign>(tz_, Ftop_, X_);
-    if (p_ > 0) product_into<Accumulate::add>(tz_, Ap_, pr);
-    Xp_.template segment<Z>(0, z_) = tz_;
-    Xp_.template segment<Q>(z_, q_) = X_.template segment<Q>(z_, q_);
+    if (!measurement_finite(y, lay_, mask) || !all_finite(pr)) return Status::rejected_nan;
+    // X^- = F X + G_p p in place (F = [[A1, Af], [0, I]]: the force rows stay), with the
+    // whitened compressed prediction below it in t_ (update_compressed())
+    product_into<Accumulate::assign>(t_, Fs_, X_);
+    if (p_ > 0) product_into<Accumulate::add>(t_, Aps_, pr);
+    X_.template segment<Z>(0, z_) = t_.template segment<Z>(0, z_);
     ++steps_;
     const int active = active_rows(lay_, mask);
-    if (active == 0) {
-      X_ = Xp_;
-      return Status::predict_only;
-    }
+    if (active == 0) return Status::predict_only;
     if (!mask.any() && opt_.compress_measurement) return update_compressed(y);
     nu_ = y;
-    product_into<Accumulate::subtract>(nu_, Hz_, tz_);
+    product_into<Accumulate::subtract>(nu_, Hz_, X_.template segment<Z>(0, z_));
     if (mask.any()) {
       for (int i = 0; i < lay_.imus; ++i) {
         if (!mask.is_missing(i)) continue;
@@ -213,9 +228,9 @@ class SteadyStateKalmanCore {
     }
     if (gate_or_likelihood()) {
       product_into<Accumulate::assign>(w_, Linv_, nu_);
-      if (gate(sum_of_squares(w_), mask.any() ? active : ny_)) return Status::outlier_rejected;
+      const double nis = sum_of_squares(w_);
+      if (gate(nis, mask.any() ? active : ny_, nis)) return Status::outlier_rejected;
     }
-    X_ = Xp_;
     product_into<Accumulate::add>(X_, K_, nu_);
     return mask.any() ? Status::masked : Status::ok;
   }
@@ -236,6 +251,7 @@ class SteadyStateKalmanCore {
   }
   std::uint64_t rejections() const noexcept { return rejections_; }
   std::uint64_t steps() const noexcept { return steps_; }
+  /// The statistic the gate tested last (header comment: the in-range part on the fast path).
   double last_nis() const noexcept { return nis_; }
   double last_log_likelihood() const noexcept { return loglik_; }
   Status status() const noexcept { return status_; }
@@ -255,7 +271,7 @@ class SteadyStateKalmanCore {
  private:
   bool gate_or_likelihood() const noexcept { return opt_.gate_probability < 1.0 || opt_.compute_likelihood; }
 
-  /// Records the innovation statistic; true when the sample is rejected (state = prediction).
+  /// Records the innovation statistic; true when the sample is rejected (the state stays X^-).
   /// After max_consecutive_rejections in a row the change is taken as real (a new contact, a
   /// jump of the state) and every sample is taken until one passes the gate again
   /// (re-acquisition). A single forced update is not enough with a constant gain: measured on the
@@ -263,16 +279,15 @@ class SteadyStateKalmanCore {
   /// force 50x too far, the next 20 samples were rejected again and the estimate grew
   /// geometrically (|f| ~ 1e10 after 150 samples), while updating every sample is the stable
   /// steady-state filter ((I - K H) F has spectral radius < 1).
-  bool gate(double nis, int dof) noexcept {
-    nis_ = nis;
-    loglik_ = -0.5 * (nis_ + logdetS_ + ny_ * log_two_pi);
-    if (opt_.gate_probability < 1.0 && nis_ > gate_(dof)) {
+  /// statistic: what the gate tests against the chi-square quantile with dof degrees of freedom
+  /// (last_nis()); nis: the whole nu^T S^-1 nu, for the log-likelihood.
+  bool gate(double statistic, int dof, double nis) noexcept {
+    nis_ = statistic;
+    loglik_ = -0.5 * (nis + logdetS_ + ny_ * log_two_pi);
+    if (opt_.gate_probability < 1.0 && statistic > gate_(dof)) {
       if (reacquiring_) return false;
       ++rejections_;
-      if (++consecutive_ <= opt_.max_consecutive_rejections) {
-        X_ = Xp_;
-        return true;
-      }
+      if (++consecutive_ <= opt_.max_consecutive_rejections) return true;  // X_ is X^-
       reacquiring_ = true;
     } else {
       reacquiring_ = false;
@@ -283,16 +298,22 @@ class SteadyStateKalmanCore {
 
   template <class DY>
   Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
-    // Whitened innovation w = [L_c^-1 (z_m - Hc X^-); L_w^T y] = [L_c^-1 C_c; L_w^T] y -
-    // [L_c^-1 Hc X^-; 0], nu^T S^-1 nu = |w|^2 (header comment), and X = X^- + (K_c L_c) w_c:
-    // 1,100 multiply-adds as constant-matrix products, no substitution.
-    auto wc = wz_.template head<NC>(nc_);
-    if (gate_or_likelihood()) product_into<Accumulate::assign>(wz_, CL_, y);
-    else product_into<Accumulate::assign>(wc, CL_.template topRows<NC>(nc_), y);
-    product_into<Accumulate::subtract>(wc, Lci_, Xp_.template segment<NC>(c0_, nc_));
-    if (gate_or_likelihood() && gate(sum_of_squares(wz_), ny_)) return Status::outlier_rejected;
-    X_ = Xp_;
-    product_into<Accumulate::add>(X_, Kw_, wc);
+    // Whitened innovation w = [w_c; w_r] = [L_c^-1 (z_m - Hc X^-); L_w^T y] with z_m = C_c y and
+    // Hc X^- = X^-_c (its whitened rows are in t_), nu^T S^-1 nu = |w|^2, the gate on |w_c|^2
+    // (header comment), and X = X^- + (K_c L_c) w_c: constant-matrix products, no substitution.
+    product_into<Accumulate::assign>(wc_, CLc_, y);
+    wc_ -= t_.template segment<NC>(z_, nc_);
+    if (gate_or_likelihood()) {
+      const double in_range = sum_of_squares(wc_);
+      double residual = 0.0;
+      if (opt_.compute_likelihood) {
+        product_into<Accumulate::assign>(ww_, LwT_, y);
+        residual = sum_of_squares(ww_);
+      }
+      if (gate(in_range, nc_, in_range + residual)) return Status::outlier_rejected;
+    }
+    product_into<Accumulate::assign>(dx_, Kw_, wc_);
+    X_ += dx_.template segment<X>(0, x_);
     return Status::ok;
   }
 
@@ -300,23 +321,27 @@ class SteadyStateKalmanCore {
   Options opt_{};
   MeasurementLayout lay_{};
   int r_ = 0, q_ = 0, p_ = 0, z_ = 0, x_ = 0, ny_ = 0;
-  Mat<Z, X> Ftop_;  // [A1 Af]
-  Mat<Z, P> Ap_;
+  static constexpr int ZC = plus(Z, NC);
+  static constexpr int XK = X == Eigen::Dynamic ? Eigen::Dynamic : (X + 3) / 4 * 4;
+  Mat<ZC, X> Fs_;    // [A1 Af; L_c^-1 [A1 Af]_c]
+  Mat<ZC, P> Aps_;   // [Ap; L_c^-1 Ap_c]
   Mat<times(3, NO), R> U1_out_;
   Mat<NY, Z> Hz_;
   Mat<X, NY> K_;
   Mat<X, X> P_;
   Mat<NY, NY> Linv_;
   int nc_ = 0, c0_ = 0;
-  Mat<NY, NY> CL_;   // [L_c^-1 C_c; L_w^T]
-  Mat<NC, NC> Lci_;  // L_c^-1
-  Mat<X, NC> Kw_;    // K_c L_c
-  Vec<NY> wz_;       // whitened innovation (update_compressed())
+  Mat<NC, NY> CLc_;  // L_c^-1 C_c
+  Mat<NW, NY> LwT_;  // L_w^T
+  Mat<XK, NC> Kw_;   // K_c L_c, zero rows below x_
   double logdetS_ = 0.0;
   Vec<NT> gate_;
   DareSolution dare_;
-  Vec<X> X_, Xp_;
-  Vec<Z> tz_;
+  Vec<X> X_;
+  Vec<ZC> t_;        // [X^-_z; L_c^-1 X^-_c]
+  Vec<NC> wc_;       // whitened compressed innovation
+  Vec<NW> ww_;       // L_w^T y
+  Vec<XK> dx_;       // (K_c L_c) w_c
   Vec<NY> nu_, w_;
   Vec<times(3, NO)> out_;
   std::uint64_t rejections_ = 0, steps_ = 0;
