@@ -478,3 +478,32 @@ TEST(Estimator, DynamicSizeMismatchIsAStatus) {
   DynamicEstimator<strategies::AugmentedKalman> w(to_dynamic(model_data<Syn>()), to_dynamic(sensor_data<SynImus>()), wrong);
   EXPECT_EQ(w.status(), Status::size_mismatch);
 }
+
+TEST(SteadyStateKalman, MeasurementNoLargerThanItsCompressionHasNoResidualRows) {
+  // r = 6, one IMU with rates: 12 rows compress to the 12 rows of [xi'; xi], so L_w^T has no
+  // rows at compile time (NW = 0) in both filters' fast paths; found by the benchmarks' full
+  // grid (sum_of_squares() took a 4-segment of the empty residual).
+  using Syn6 = Synthetic<6, 3, 2>;
+  using Imu1 = SyntheticImus<Syn6, 1, true>;
+  using Noise1 = NoiseFor<Syn6, Imu1>;
+  static_assert(detail::SteadyStateKalmanCore<6, 3, 2, 6, 12, 1>::NW == 0, "no residual rows");
+  SteadyStateKalmanOptions likelihood;
+  likelihood.compute_likelihood = true;
+  Estimator<Syn6, Imu1, Noise1, strategies::SteadyStateKalman> ss(diagonal_noise<Noise1>(1e-4, 1e-8, 10.0), likelihood);
+  Estimator<Syn6, Imu1, Noise1, strategies::AugmentedKalman> kf(diagonal_noise<Noise1>(1e-4, 1e-8, 10.0));
+  ASSERT_EQ(ss.status(), Status::ok);
+  ASSERT_EQ(kf.status(), Status::ok);
+  ReducedTruth<Syn6, Imu1> truth;
+  truth.sigma = 1e-4;
+  const Vec<3> f(0.5, 0.0, -1.0);
+  for (int k = 0; k < 400; ++k) {
+    const Vec<2> p(0.2, std::cos(0.02 * k));
+    truth.step(f, p);
+    const Vec<12> y = truth.measure();
+    ASSERT_EQ(ss.step(y, p), Status::ok) << "step " << k;
+    ASSERT_EQ(kf.step(y, p), Status::ok) << "step " << k;
+  }
+  EXPECT_LT((ss.core().force() - f).norm(), 0.05 * f.norm());
+  EXPECT_LT((kf.core().force() - f).norm(), 0.05 * f.norm());
+  EXPECT_TRUE(std::isfinite(ss.core().last_log_likelihood()));
+}

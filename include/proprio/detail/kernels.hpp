@@ -382,7 +382,8 @@ EIGEN_ALWAYS_INLINE double sum_of_squares(const Eigen::MatrixBase<D>& v) noexcep
   // chain c = i % 4 as one 4-wide vector (the same order at fixed and dynamic sizes)
   Eigen::Array4d s = Eigen::Array4d::Zero();
   Eigen::Index i = 0;
-  for (; i + 3 < v.size(); i += 4) s += v.template segment<4>(i).array().square();
+  if constexpr (D::SizeAtCompileTime == Eigen::Dynamic || D::SizeAtCompileTime >= 4)  // no 4-segment of a shorter vector
+    for (; i + 3 < v.size(); i += 4) s += v.template segment<4>(i).array().square();
   for (int c = 0; i + c < v.size(); ++c) s(c) += v(i + c) * v(i + c);
   return (s(0) + s(1)) + (s(2) + s(3));
 }
