@@ -321,9 +321,13 @@ void symmetric_downdate(const Eigen::MatrixBase<DP>& P_, const Eigen::MatrixBase
 /// instructions for a 12 x 12 factor, about 300 multiply-adds), a scalar loop is bound by the
 /// latency of its dot products. The column is stored whole (vector stores): copying only its
 /// rows below the diagonal entry by entry cost a third of the factorization (callgrind).
+/// A taller A (m x n, m > n) is the first n columns of a larger symmetric matrix
+/// [[A11, .], [A21, .]]: its rows below n become A21 L^-T, exactly what the factorization of the
+/// larger matrix computes there (row i: (A21(i, j) - sum_{k<j} A21(i, k) L(j, k)) / L(j, j), k
+/// increasing), so a right-hand side solved against L^T rides along in the same pass.
 template <class D>
 bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
-  const Eigen::Index n = A.rows();
+  const Eigen::Index n = A.cols();
   for (Eigen::Index j = 0; j < n; ++j) {
     if constexpr (D::RowsAtCompileTime != Eigen::Dynamic) {
       // rows above j of acc mix L with the upper triangle: stored, never read (rows i >= j of
@@ -337,7 +341,7 @@ bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
       acc.store(A.col(j), inv);
       A(j, j) = ljj;
     } else {
-      const Eigen::Index m = n - j;
+      const Eigen::Index m = A.rows() - j;
       for (Eigen::Index k = 0; k < j; ++k) A.col(j).tail(m) += A.col(k).tail(m) * (-A(j, k));
       const double d = A(j, j);
       if (!(d > 0.0)) return false;

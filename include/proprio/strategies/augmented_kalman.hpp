@@ -22,10 +22,12 @@
 // factorization of the joint covariance of (innovation, state),
 //   [[S_c, G^T], [G, P^-]] = [[L, 0], [V, I]] [[I, 0], [0, P]] [[L^T, V^T], [0, I]],
 // whose trailing block P = P^- - V V^T (the Schur complement) is the posterior covariance. The
-// code computes it exactly as that factorization does: L by cholesky_in_place(), V column by
-// column, V(:, i) = (G(:, i) - sum_{k<i} L(i, k) V(:, k)) / L(i, i)
-// (solve_right_lower_transposed(): the operations, in the same order, that cholesky_in_place()
-// run on the joint matrix would apply to the rows of its first nc columns below S_c), and each
+// code computes it exactly as that factorization does: cholesky_in_place() runs on the first nc
+// columns of the joint matrix, [S_c; G; nu_c^T] ((nc + x + 1) x nc), and leaves L, V = G L^-T
+// and w^T = nu_c^T L^-T (w = L^-1 nu_c, the whitened innovation) in one left-looking pass
+// (V(:, i) = (G(:, i) - sum_{k<i} L(i, k) V(:, k)) / L(i, i), the rows below S_c of the joint
+// matrix's factorization; one chain of nc pivots where the factor, the solve for V and the
+// whitening were three, each waiting on the one before: 912 -> 731 ns at r = 6, two IMUs), and each
 // entry of the lower triangle of P as P^-(i, j) minus the terms V(i, k) V(j, k), k = 0 .. nc-1
 // in order (symmetric_downdate(), what it would apply to the trailing block). Cholesky is backward
 // stable (Higham, Accuracy and Stability of Numerical Algorithms, ch. 10: the computed L, V, P
@@ -172,6 +174,7 @@ class AugmentedKalmanCore {
   static constexpr int NC = compressed_rows<R, ND, NY>;
   static constexpr int NW = NC == Eigen::Dynamic ? Eigen::Dynamic : NY - NC;
   static constexpr int NT = NY == Eigen::Dynamic ? Eigen::Dynamic : NY + 1;
+  static constexpr int NJ = plus(plus(NC, X), 1);  // rows of the joint factor [L; V; w^T]
   using ModelT = ModelData<R, Q, P, NO>;
   using SensorsT = SensorData<R, ND, Q>;
   using NoiseT = Noise<NY, Z, Q>;
@@ -219,8 +222,7 @@ class AugmentedKalmanCore {
 
     // Workspaces sized once, so that the dynamic-size path never allocates in a step.
     Xp_.resize(x_); Pp_.resize(x_, x_); Y_.resize(r_, x_); W_pmi_.resize(r_, r_); Z_pmi_.resize(r_, r_); tv_.resize(r_); T1_.resize(z_, z_); T2_.resize(z_, q_); tz_.resize(z_);
-    zm_.resize(ny_); nuc_.resize(nc_); wc_.resize(nc_); Lc_.resize(nc_, nc_);
-    Vc_.resize(x_, nc_); dc_.resize(nc_); Pn_.resize(x_, x_);
+    zm_.resize(ny_); nuc_.resize(nc_); J_.resize(nc_ + x_ + 1, nc_); Pn_.resize(x_, x_);
     Hm_.resize(ny_, z_); Rm_.resize(ny_, ny_); nu_.resize(ny_); w_.resize(ny_); PHt_.resize(x_, ny_);
     S_.resize(ny_, ny_); L_.resize(ny_, ny_); K_.resize(x_, ny_); d_.resize(ny_); W_.resize(x_, ny_);
     out_.resize(U1_out_.rows());
@@ -415,21 +417,27 @@ class AugmentedKalmanCore {
     if (statistic) product_into<Accumulate::assign>(zm_, CL_, y);
     else product_into<Accumulate::assign>(zm_.template head<NC>(nc_), CL_.template topRows<NC>(nc_), y);
     nuc_ = zm_.template head<NC>(nc_) - Xp_.template segment<NC>(c0_, nc_);
-    // S_c = Hc P^- Hc^T + R_c = L L^T (Hc selects the entries c0..c0+nc of X), w = L^-1 nu_c
+    // The joint factorization of the header comment in one pass: the first nc columns of the
+    // Cholesky factorization of [[S_c, G^T, nu_c], [G, P^-, .], [nu_c^T, ., .]], G = P^- Hc^T
+    // (a block of P^-), S_c = Hc P^- Hc^T + R_c: L (nc x nc), V = G L^-T and w^T = nu_c^T L^-T
+    // (w = L^-1 nu_c) below it (cholesky_in_place() of a tall matrix). One chain of nc pivots
+    // instead of three passes (the factor, the solve for V, the whitening), each waiting on the
+    // one before.
     auto factor = [&] {
-      Lc_ = Pp_.template block<NC, NC>(c0_, c0_, nc_, nc_) + Rc_;
-      if (!cholesky_in_place(Lc_)) return false;
-      wc_ = nuc_;
-      forward_substitute(Lc_, wc_);
-      return true;
+      J_.template middleRows<X>(nc_, x_) = Pp_.template middleCols<NC>(c0_, nc_);
+      J_.template topRows<NC>(nc_) = J_.template middleRows<NC>(nc_ + c0_, nc_) + Rc_;
+      J_.row(nc_ + x_) = nuc_.transpose();
+      return cholesky_in_place(J_);
     };
     if (!factor()) return Status::numerical_failure;
+    const auto V = J_.template middleRows<X>(nc_, x_);
+    const auto w = J_.row(nc_ + x_).transpose();
     if (statistic) {
-      const double in_range = sum_of_squares(wc_);
+      const double in_range = sum_of_squares(w);
       nis_ = in_range + sum_of_squares(zm_.template segment<NW>(nc_, ny_ - nc_));
       if (opt_.compute_likelihood) {
         double logdet = logdet_offset_;
-        for (int i = 0; i < nc_; ++i) logdet += 2.0 * std::log(Lc_(i, i));
+        for (int i = 0; i < nc_; ++i) logdet += 2.0 * std::log(J_(i, i));
         loglik_ = -0.5 * (nis_ + logdet + ny_ * log_two_pi);
       }
       if (gate(ny_)) {
@@ -439,18 +447,15 @@ class AugmentedKalmanCore {
       }
       if (inflate_if_forced(in_range / nc_) && !factor()) return Status::numerical_failure;
     }
-    // The optimal-gain update in the Cholesky factor of S_c: with G = P^- Hc^T (a block of P^-)
-    // and V = G L^-T, K = V L^-1, so
+    // The optimal-gain update in the joint factor: K = V L^-1, so
     //   X = X^- + K nu_c = X^- + V w,   P = P^- - K S_c K^T = P^- - V V^T,
-    // one triangular solve of G (x nc^2 / 2 multiply-adds) and the lower triangle of V V^T
-    // (about x^2 nc / 2) instead of the gain's two triangular solves, K S_c and the full
-    // N K^T of the Joseph form (general update): 3,300 against 6,800 multiply-adds at r = 6,
-    // two IMUs. Same matrix to rounding (tested against the Joseph update of update_general()).
-    Vc_ = Pp_.template block<X, NC>(0, c0_, x_, nc_);
-    solve_right_lower_transposed(Vc_, Lc_, dc_);
+    // the lower triangle of V V^T (about x^2 nc / 2 multiply-adds) instead of the gain's two
+    // triangular solves, K S_c and the full N K^T of the Joseph form (general update): 3,300
+    // against 6,800 multiply-adds at r = 6, two IMUs. Same matrix to rounding (tested against
+    // the Joseph update of update_general()).
     X_ = Xp_;
-    product_into<Accumulate::add>(X_, Vc_, wc_);
-    symmetric_downdate(P_, Pp_, Vc_);
+    product_into<Accumulate::add>(X_, V, w);
+    symmetric_downdate(P_, Pp_, V);
     return Status::ok;
   }
 
@@ -549,10 +554,8 @@ class AugmentedKalmanCore {
   Mat<Z, Q> T2_;
   Vec<Z> tz_;
   Vec<NY> zm_;  // [z_m; L_w^T y]
-  Vec<NC> nuc_, wc_;
-  Mat<NC, NC> Lc_;  // Cholesky factor of S_c (lower triangle)
-  Mat<X, NC> Vc_;   // G L^-T (update_compressed())
-  Vec<NC> dc_;
+  Vec<NC> nuc_;
+  Mat<NJ, NC> J_;   // [L; V; w^T] of update_compressed() (lower triangle of L only)
   Mat<NY, Z> Hm_;
   Mat<NY, NY> Rm_, S_;
   Vec<NY> nu_, w_;
