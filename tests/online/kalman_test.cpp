@@ -169,11 +169,11 @@ TEST(AugmentedKalman, MaskedImuEqualsEstimatorWithoutIt) {
 }
 
 namespace {
-/// 500 noisy samples of the Syn truth (constant force, two chambers), for comparing two
-/// evaluations of the same filter: `step(k, y, p)` steps both and checks them.
-template <class Step>
+/// 500 noisy samples of the Syn truth (constant force, two chambers) seen by the sensor set
+/// Imus, for comparing two evaluations of the same filter: `step(k, y, p)` steps both and checks them.
+template <class Imus = SynImus, class Step>
 void same_samples(Step&& step) {
-  ReducedTruth<Syn, SynImus> truth;
+  ReducedTruth<Syn, Imus> truth;
   truth.sigma = 1e-4;
   for (int k = 0; k < 500; ++k) {
     const Vec<2> p(0.2, std::cos(0.02 * k));
@@ -189,6 +189,27 @@ TEST(AugmentedKalman, CompressedUpdateIsExact) {
   general.compress_measurement = false;
   SynKF a(syn_noise(), fast), b(syn_noise(), general);
   same_samples([&](int, const Vec<24>& y, const Vec<2>& p) {
+    ASSERT_EQ(a.step(y, p), Status::ok);
+    ASSERT_EQ(b.step(y, p), Status::ok);
+    ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
+    ASSERT_NEAR(a.last_log_likelihood(), b.last_log_likelihood(), 1e-8 * std::abs(b.last_log_likelihood()));
+  });
+  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
+  EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
+}
+
+TEST(AugmentedKalman, CompressedUpdateIsExactWithoutRates) {
+  // IMUs without rates: the compressed block is xi alone (entries r .. 2r - 1 of X, not the
+  // leading ones), the rest of the fast path as with rates.
+  using Imus = SyntheticImus<Syn, 2, false>;
+  using N = NoiseFor<Syn, Imus>;
+  using KF = Estimator<Syn, Imus, N, strategies::AugmentedKalman>;
+  AugmentedKalmanOptions fast, general;
+  fast.compute_likelihood = general.compute_likelihood = true;
+  general.compress_measurement = false;
+  const N noise = diagonal_noise<N>(1e-4, 1e-8, 10.0);
+  KF a(noise, fast), b(noise, general);
+  same_samples<Imus>([&](int, const Vec<12>& y, const Vec<2>& p) {
     ASSERT_EQ(a.step(y, p), Status::ok);
     ASSERT_EQ(b.step(y, p), Status::ok);
     ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
