@@ -183,25 +183,11 @@ void same_samples(Step&& step) {
 }
 }  // namespace
 
-TEST(AugmentedKalman, CompressedUpdateIsExact) {
-  AugmentedKalmanOptions fast, general;
-  fast.compute_likelihood = general.compute_likelihood = true;
-  general.compress_measurement = false;
-  SynKF a(syn_noise(), fast), b(syn_noise(), general);
-  same_samples([&](int, const Vec<24>& y, const Vec<2>& p) {
-    ASSERT_EQ(a.step(y, p), Status::ok);
-    ASSERT_EQ(b.step(y, p), Status::ok);
-    ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
-    ASSERT_NEAR(a.last_log_likelihood(), b.last_log_likelihood(), 1e-8 * std::abs(b.last_log_likelihood()));
-  });
-  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
-  EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
-}
-
-TEST(AugmentedKalman, CompressedUpdateIsExactWithoutRates) {
-  // IMUs without rates: the compressed block is xi alone (entries r .. 2r - 1 of X, not the
-  // leading ones), the rest of the fast path as with rates.
-  using Imus = SyntheticImus<Syn, 2, false>;
+namespace {
+/// The compressed update against the general one (compress_measurement = false) on the same
+/// samples: every statistic, log-likelihood, estimate and covariance equal to rounding.
+template <class Imus>
+void compressed_update_is_exact() {
   using N = NoiseFor<Syn, Imus>;
   using KF = Estimator<Syn, Imus, N, strategies::AugmentedKalman>;
   AugmentedKalmanOptions fast, general;
@@ -209,7 +195,7 @@ TEST(AugmentedKalman, CompressedUpdateIsExactWithoutRates) {
   general.compress_measurement = false;
   const N noise = diagonal_noise<N>(1e-4, 1e-8, 10.0);
   KF a(noise, fast), b(noise, general);
-  same_samples<Imus>([&](int, const Vec<12>& y, const Vec<2>& p) {
+  same_samples<Imus>([&](int, const auto& y, const Vec<2>& p) {
     ASSERT_EQ(a.step(y, p), Status::ok);
     ASSERT_EQ(b.step(y, p), Status::ok);
     ASSERT_NEAR(a.core().last_nis(), b.core().last_nis(), 1e-8 * b.core().last_nis());
@@ -218,6 +204,13 @@ TEST(AugmentedKalman, CompressedUpdateIsExactWithoutRates) {
   EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
   EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
 }
+}  // namespace
+
+TEST(AugmentedKalman, CompressedUpdateIsExact) { compressed_update_is_exact<SynImus>(); }
+
+// IMUs without rates: the compressed block is xi alone (entries r .. 2r - 1 of X, not the
+// leading ones), the rest of the fast path as with rates.
+TEST(AugmentedKalman, CompressedUpdateIsExactWithoutRates) { compressed_update_is_exact<SyntheticImus<Syn, 2, false>>(); }
 
 namespace {
 bool exactly_symmetric(const Eigen::MatrixXd& P) { return (P.array() == P.transpose().array()).all(); }
