@@ -26,7 +26,9 @@ using OscNoise = NoiseFor<Oscillator, OscillatorImus>;
 using OscKF = Estimator<Oscillator, OscillatorImus, OscNoise, strategies::AugmentedKalman>;
 using OscSS = Estimator<Oscillator, OscillatorImus, OscNoise, strategies::SteadyStateKalman>;
 
-SynNoise syn_noise() { return diagonal_noise<SynNoise>(1e-4, 1e-8, 10.0); }
+/// The Syn tests' noise, for the sensor set N is made for (SynImus by default).
+template <class N = SynNoise>
+N syn_noise() { return diagonal_noise<N>(1e-4, 1e-8, 10.0); }
 }  // namespace
 
 TEST(SteadyStateKalman, DareSolvedAndValidated) {
@@ -181,9 +183,7 @@ void same_samples(Step&& step) {
     step(k, truth.measure(), p);
   }
 }
-}  // namespace
 
-namespace {
 /// The compressed update against the general one (compress_measurement = false) on the same
 /// samples: every statistic, log-likelihood, estimate and covariance equal to rounding.
 template <class Imus>
@@ -193,8 +193,7 @@ void compressed_update_is_exact() {
   AugmentedKalmanOptions fast, general;
   fast.compute_likelihood = general.compute_likelihood = true;
   general.compress_measurement = false;
-  const N noise = diagonal_noise<N>(1e-4, 1e-8, 10.0);
-  KF a(noise, fast), b(noise, general);
+  KF a(syn_noise<N>(), fast), b(syn_noise<N>(), general);
   same_samples<Imus>([&](int, const auto& y, const Vec<2>& p) {
     ASSERT_EQ(a.step(y, p), Status::ok);
     ASSERT_EQ(b.step(y, p), Status::ok);
