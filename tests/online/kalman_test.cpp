@@ -103,8 +103,13 @@ TEST(AugmentedKalman, RecoversStepForce) {
             1e-3 * (Oscillator::U1_out() * truth.xi()).norm());
 }
 
-TEST(AugmentedKalman, NaNRejectedStateUnchanged) {
-  SynKF kf(syn_noise());
+namespace {
+/// NaN or Inf in y or p: rejected_nan, state and covariance untouched (SteadyStateKalman's fast
+/// path finds it through its gate statistic, the other paths by a pass over the input); a finite
+/// but huge entry whose statistic overflows is an outlier, not a NaN.
+template <class E>
+void nan_rejected_state_unchanged() {
+  E kf(syn_noise());
   ReducedTruth<Syn, SynImus> truth;
   truth.sigma = 1e-4;
   for (int k = 0; k < 50; ++k) {
@@ -113,21 +118,45 @@ TEST(AugmentedKalman, NaNRejectedStateUnchanged) {
   }
   const Vec<4 * 2 + 3> X = kf.core().state();
   const Mat<11, 11> P = kf.core().covariance();
+  const std::uint64_t steps = kf.core().steps();
   truth.step(Vec<3>(1, 2, 3), Vec<2>(0.1, 0.2));
   Vec<24> y = truth.measure();
-  y(3) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan);
-  y(3) = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan);
-  y(3) = 0.0;
+  for (int row : {3, 20}) {
+    const double v = y(row);
+    y(row) = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan) << "row " << row;
+    y(row) = std::numeric_limits<double>::infinity();
+    EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan) << "row " << row;
+    y(row) = -std::numeric_limits<double>::infinity();
+    EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2)), Status::rejected_nan) << "row " << row;
+    y(row) = v;
+  }
   EXPECT_EQ(kf.step(y, Vec<2>(std::nan(""), 0.2)), Status::rejected_nan);
+  EXPECT_EQ(kf.step(y, Vec<2>(0.1, std::numeric_limits<double>::infinity())), Status::rejected_nan);
   EXPECT_TRUE((kf.core().state().array() == X.array()).all());
   EXPECT_TRUE((kf.core().covariance().array() == P.array()).all());
+  EXPECT_EQ(kf.core().steps(), steps);
+  for (double big : {1e200, 1e308}) {  // |w|^2 overflows; 1e308 - (-1e308) overflows in w itself
+    E huge = kf;
+    Vec<24> yh = y;
+    yh(3) = big;
+    yh(4) = -big;
+    EXPECT_EQ(huge.step(yh, Vec<2>(0.1, 0.2)), Status::outlier_rejected) << big;
+    EXPECT_TRUE(huge.core().state().allFinite()) << big;
+    E general = kf;  // IMU 1 masked: the general update (rows 3 and 4 are IMU 0's)
+    EXPECT_EQ(general.step(yh, Vec<2>(0.1, 0.2), ImuMask::only_missing(1)), Status::outlier_rejected) << big;
+    EXPECT_TRUE(general.core().state().allFinite()) << big;
+    EXPECT_TRUE(general.core().covariance().allFinite()) << big;
+  }
   // NaN in the rows of a masked IMU is not looked at (row 3 is IMU 0's velocity block)
   y(3) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(kf.step(y, Vec<2>(0.1, 0.2), ImuMask::only_missing(0)), Status::masked);
   EXPECT_TRUE(kf.core().state().allFinite());
 }
+}  // namespace
+
+TEST(AugmentedKalman, NaNRejectedStateUnchanged) { nan_rejected_state_unchanged<SynKF>(); }
+TEST(SteadyStateKalman, NaNRejectedStateUnchanged) { nan_rejected_state_unchanged<SynSS>(); }
 
 TEST(AugmentedKalman, MaskedImuEqualsEstimatorWithoutIt) {
   // The masked update must be exactly the update with IMU 1's rows removed (R's marginal block).

@@ -160,24 +160,80 @@ EIGEN_ALWAYS_INLINE void reduce_partials(T* p, int nk) noexcept {
   }
 }
 
-/// Rows i0 .. i0 + len - 1 (len <= 8) of dst (Mode) a * b for a vector b, in the partial sums
-/// of product_into()'s fixed-size matrix-vector path (the dynamic-size path).
-template <Accumulate Mode, class Chunk, class DD, class DA, class DB>
-void matvec_chunk(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
-                  Eigen::Index i0, Eigen::Index len) noexcept {
+/// The terms of a matrix-vector product as a visitor: terms(k, f) calls f(column k, coefficient
+/// k) for k < n. One product (a, b) or two stacked (a1 b1 + a2 b2, product_pair_into()).
+template <class DA, class DB>
+struct ProductTerms {
+  const DA& a;
+  const DB& b;
+  Eigen::Index cols() const noexcept { return a.cols(); }
+  template <class F>
+  EIGEN_ALWAYS_INLINE void operator()(Eigen::Index k, F&& f) const noexcept { f(a.col(k), b(k, 0)); }
+};
+template <class T1, class T2>
+struct PairTerms {
+  T1 first;
+  T2 second;
+  Eigen::Index cols() const noexcept { return first.cols() + second.cols(); }
+  template <class F>
+  EIGEN_ALWAYS_INLINE void operator()(Eigen::Index k, F&& f) const noexcept {
+    const Eigen::Index n1 = first.cols();
+    if (k < n1) first(k, f);
+    else second(k - n1, f);
+  }
+};
+
+/// Rows i0 .. i0 + len - 1 (len <= 8) of dst (Mode) sum_k terms(k), in the partial sums of
+/// matvec_fixed() (the dynamic-size path; rows: the product's row count, which sets the split).
+template <Accumulate Mode, class Chunk, class DD, class Terms>
+void matvec_chunk(Eigen::MatrixBase<DD>& dst, Eigen::Index rows, const Terms& terms, Eigen::Index i0,
+                  Eigen::Index len) noexcept {
   constexpr int L = Chunk::RowsAtCompileTime;
-  const int nk = product_split_k(a.rows());
-  const Eigen::Index n = a.cols();
+  const int nk = product_split_k(rows);
+  const Eigen::Index n = terms.cols();
+  const int used = static_cast<int>(std::min<Eigen::Index>(n, nk));
   Chunk acc[4];
-  for (int c = static_cast<int>(std::min<Eigen::Index>(n, nk)); c < nk; ++c) acc[c].setZero(len);
+  if (used == 0) acc[0].setZero(len);
   if constexpr (Mode != Accumulate::assign) acc[0] = dst.col(0).template segment<L>(i0, len);
   for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
-    const double bk = Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0);
-    if (first && (Mode == Accumulate::assign || c > 0)) acc[c] = a.col(k).template segment<L>(i0, len) * bk;
-    else acc[c] += a.col(k).template segment<L>(i0, len) * bk;
+    terms(k, [&](const auto& col, double bk) {
+      if (Mode == Accumulate::subtract) bk = -bk;
+      if (first && (Mode == Accumulate::assign || c > 0)) acc[c] = col.template segment<L>(i0, len) * bk;
+      else acc[c] += col.template segment<L>(i0, len) * bk;
+    });
   });
-  reduce_partials(acc, nk);
+  reduce_partials(acc, used);
   dst.col(0).template segment<L>(i0, len) = acc[0];
+}
+
+/// dst (Mode) sum_k terms(k) for a fixed number of rows: nk partial sums over k
+/// (product_split_k(), for_each_term_by_partial()), reduced over the partials that got a term.
+template <int Rows, Accumulate Mode, class DD, class Terms>
+EIGEN_ALWAYS_INLINE void matvec_fixed(Eigen::MatrixBase<DD>& dst, const Terms& terms) noexcept {
+  constexpr int nk = product_split_k(Rows);
+  const Eigen::Index n = terms.cols();
+  const int used = static_cast<int>(std::min<Eigen::Index>(n, nk));
+  SplitColumn<Rows> acc[nk];
+  if (used == 0) acc[0].zero();
+  if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
+  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
+    terms(k, [&](const auto& col, double bk) {
+      if (Mode == Accumulate::subtract) bk = -bk;
+      if (first && (Mode == Accumulate::assign || c > 0)) acc[c].set(col, bk);
+      else acc[c].add(col, bk);
+    });
+  });
+  reduce_partials(acc, used);
+  acc[0].store(dst.col(0));
+}
+
+/// dst (Mode) sum_k terms(k) at dynamic sizes: the fixed path's partial sums in its order, over
+/// chunks of 8 rows held in stack vectors (no heap), so that every entry rounds as at fixed sizes.
+template <Accumulate Mode, class DD, class Terms>
+void matvec_dynamic(Eigen::MatrixBase<DD>& dst, Eigen::Index rows, const Terms& terms) noexcept {
+  Eigen::Index i0 = 0;
+  for (; i0 + 8 <= rows; i0 += 8) matvec_chunk<Mode, Eigen::Matrix<double, 8, 1>>(dst, rows, terms, i0, 8);
+  if (i0 < rows) matvec_chunk<Mode, Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>>(dst, rows, terms, i0, rows - i0);
 }
 
 /// dst = a * b, dst += a * b or dst -= a * b on the hot path.
@@ -200,19 +256,7 @@ EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const E
     static_assert(!(DA::Flags & Eigen::RowMajorBit) || DA::ColsAtCompileTime == 1 || DA::RowsAtCompileTime == 1,
                   "product_into: the left factor must be column-major (or a single row or column)");
     if constexpr (DB::ColsAtCompileTime == 1) {
-      // matrix-vector: nk partial sums over k (product_split_k(), for_each_term_by_partial())
-      constexpr int nk = product_split_k(DA::RowsAtCompileTime);
-      constexpr int n = DA::ColsAtCompileTime;
-      SplitColumn<DA::RowsAtCompileTime> acc[nk];
-      for (int c = n < nk ? n : nk; c < nk; ++c) acc[c].zero();
-      if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
-      for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
-        const double bk = Mode == Accumulate::subtract ? -b(k, 0) : b(k, 0);
-        if (first && (Mode == Accumulate::assign || c > 0)) acc[c].set(a.col(k), bk);
-        else acc[c].add(a.col(k), bk);
-      });
-      reduce_partials(acc, nk);
-      acc[0].store(dst.col(0));
+      matvec_fixed<DA::RowsAtCompileTime, Mode>(dst, ProductTerms<DA, DB>{a.derived(), b.derived()});
     } else {
       constexpr int nb = product_block_columns<DA::RowsAtCompileTime>();
       Eigen::Index j = 0;
@@ -220,12 +264,7 @@ EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const E
       for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
     }
   } else if (b.cols() == 1) {
-    // Dynamic matrix-vector: the fixed path's partial sums in its order, over chunks of 8 rows
-    // held in stack vectors (no heap), so that every entry rounds as at fixed sizes.
-    const Eigen::Index rows = a.rows();
-    Eigen::Index i0 = 0;
-    for (; i0 + 8 <= rows; i0 += 8) matvec_chunk<Mode, Eigen::Matrix<double, 8, 1>>(dst, a, b, i0, 8);
-    if (i0 < rows) matvec_chunk<Mode, Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>>(dst, a, b, i0, rows - i0);
+    matvec_dynamic<Mode>(dst, a.rows(), ProductTerms<DA, DB>{a.derived(), b.derived()});
   } else {
     // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
     // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
@@ -234,6 +273,28 @@ EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const E
       for (Eigen::Index k = 0; k < a.cols(); ++k)
         dst.col(j) += a.col(k) * (Mode == Accumulate::subtract ? -b(k, j) : b(k, j));
     }
+  }
+}
+
+/// dst (Mode) a1 * b1 + a2 * b2 for vectors b1, b2 (a prediction F x + G p), the columns of a1
+/// and then a2 as the terms of one product: one set of partial sums, so the second product does
+/// not wait for the first one's sum (and, at fixed sizes, its terms fill partials the first left
+/// empty). a1 and a2 have the same rows, stored by columns; dst must not alias any operand.
+template <Accumulate Mode, class DD, class DA1, class DB1, class DA2, class DB2>
+EIGEN_ALWAYS_INLINE void product_pair_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA1>& a1,
+                                           const Eigen::MatrixBase<DB1>& b1, const Eigen::MatrixBase<DA2>& a2,
+                                           const Eigen::MatrixBase<DB2>& b2) noexcept {
+  static_assert(DB1::ColsAtCompileTime == 1 && DB2::ColsAtCompileTime == 1, "product_pair_into: vector factors");
+  auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
+  using Terms = PairTerms<ProductTerms<DA1, DB1>, ProductTerms<DA2, DB2>>;
+  const Terms terms{{a1.derived(), b1.derived()}, {a2.derived(), b2.derived()}};
+  if constexpr (DA2::ColsAtCompileTime == 0) {  // e.g. G_p of a model without chambers
+    product_into<Mode>(dst, a1, b1);
+  } else if constexpr (fixed_size_v<DA1> && fixed_size_v<DA2> && fixed_size_v<DD>) {
+    static_assert(int(DA1::RowsAtCompileTime) == int(DA2::RowsAtCompileTime), "product_pair_into: a1 and a2 differ in rows");
+    matvec_fixed<DA1::RowsAtCompileTime, Mode>(dst, terms);
+  } else {
+    matvec_dynamic<Mode>(dst, a1.rows(), terms);
   }
 }
 

@@ -402,6 +402,18 @@ class AugmentedKalmanCore {
     return true;
   }
 
+  /// A finite input can still overflow the update (entries near the largest double: the
+  /// innovation or its statistic becomes Inf or NaN, and a NaN statistic passes the gate's
+  /// comparison). Such a sample is never taken: state and covariance go back to the prediction
+  /// and it counts as a rejection. True when that happened.
+  bool update_overflowed() noexcept {
+    if (all_finite(X_)) return false;
+    X_ = Xp_;
+    P_ = Pp_;
+    ++rejections_;
+    return true;
+  }
+
   /// Forced update (header comment): P^- *= lambda when lambda > 1. Returns true if it did.
   bool inflate_if_forced(double lambda) noexcept {
     const bool inflate = forced_ && lambda > 1.0;
@@ -455,6 +467,7 @@ class AugmentedKalmanCore {
     // the Joseph update of update_general()).
     X_ = Xp_;
     product_into<Accumulate::add>(X_, V, w);
+    if (update_overflowed()) return Status::outlier_rejected;
     symmetric_downdate(P_, Pp_, V);
     return Status::ok;
   }
@@ -508,6 +521,7 @@ class AugmentedKalmanCore {
     solve_right_llt(K_, L_, d_);
     X_ = Xp_;
     product_into<Accumulate::add>(X_, K_, nu_);
+    if (update_overflowed()) return Status::outlier_rejected;
     W_ = -PHt_;
     product_into<Accumulate::add>(W_, K_, 0.5 * S_);
     product_into<Accumulate::assign>(Pn_, W_, K_.transpose());

@@ -9,7 +9,9 @@
 // with z_m = C_c y and K_c = P^- Hc^T (Hc P^- Hc^T + R_c)^-1, the same gain on the 2r-row
 // sufficient statistic; nu^T S^-1 nu = nu_c^T S_c^-1 nu_c + |L_w^T y|^2 exactly.
 // The step whitens with constant matrices (L_c^-1 C_c, L_w^T and L_c^-1 F_c, precomputed), so
-// no triangular substitution is left in it (update_compressed()); the DARE is the same.
+// no triangular substitution is left in it (step_compressed()); the DARE is the same. There the
+// NaN/Inf check of the input is the finiteness of the gate statistic |w_c|^2, which every input
+// entry reaches (step_compressed()): no separate pass over y before the products start.
 // Gate: on the fast path it tests the in-range part nu_c^T S_c^-1 nu_c (nc degrees of freedom),
 // the part of the innovation that moves the state: with a constant gain the rest,
 // |L_w^T y|^2, changes nothing in the estimate, and leaving it out halves the step's whitening
@@ -162,11 +164,12 @@ class SteadyStateKalmanCore {
     CompressedMeasurement cm;
     if (Status st = cm.init(MatrixXd(n.R()), MatrixXd(Hz_.middleCols(c0_, nc_))); st != Status::ok) return status_ = st;
     const MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + cm.Rc;
-    // The step whitens with constant matrices (update_compressed()), so that no triangular
+    // The step whitens with constant matrices (step_compressed()), so that no triangular
     // substitution (a chain of dependent divisions) is left: L_c^-1 C_c and L_w^T for y, the
     // prediction's whitened compressed rows L_c^-1 (F X + G_p p)_c stacked under F's top rows
     // (one product, no wait for X^- before whitening it), and K_c L_c = P_x,c L_c^-T (one
-    // triangular solve).
+    // triangular solve). L_c^-1 C_c gets zero rows up to a whole number of vector packets (12
+    // rows took an 8- and a 4-packet, each with its own broadcast of y's entry, per column).
     MatrixXd Lc;
     if (!dense::cholesky(Sc, Lc)) return status_ = Status::numerical_failure;
     MatrixXd KwT = dare_.P_prior.middleCols(c0_, nc_).transpose();
@@ -183,13 +186,14 @@ class SteadyStateKalmanCore {
     Aps.topRows(z_) = Ap;
     Aps.bottomRows(nc_) = Lci * Ap.middleRows(c0_, nc_);
     Aps_ = Aps;
-    CLc_ = Lci * cm.Cc;
+    CLc_.setZero(NCK == Eigen::Dynamic ? nc_ : NCK, ny_);
+    CLc_.topRows(nc_) = Lci * cm.Cc;
     LwT_ = cm.LwT;
     // K_c L_c with zero rows up to XK (a multiple of 4): each of its columns is then whole
     // vector packets (15 rows took 8 + 4 + 2 + 1 entries per column, 16 take 8 + 8).
     Kw_.setZero(XK == Eigen::Dynamic ? x_ : XK, nc_);
     Kw_.topRows(x_) = KwT.transpose();
-    t_.resize(z_ + nc_); wc_.resize(nc_); ww_.resize(ny_ - nc_); dx_.resize(Kw_.rows());
+    t_.resize(z_ + nc_); wc_.resize(CLc_.rows()); ww_.resize(ny_ - nc_); dx_.resize(Kw_.rows());
     nu_.resize(ny_); w_.resize(ny_); out_.resize(U1_out_.rows());
     reset();
     return status_ = Status::ok;
@@ -207,16 +211,14 @@ class SteadyStateKalmanCore {
     if (status_ != Status::ok) return Status::not_initialized;
     if (y.size() != ny_ || pr.size() != p_) return Status::size_mismatch;
     mask = clamp_mask(mask, lay_.imus);
+    if (!mask.any() && opt_.compress_measurement) return step_compressed(y, pr);
     if (!measurement_finite(y, lay_, mask) || !all_finite(pr)) return Status::rejected_nan;
-    // X^- = F X + G_p p in place (F = [[A1, Af], [0, I]]: the force rows stay), with the
-    // whitened compressed prediction below it in t_ (update_compressed())
-    product_into<Accumulate::assign>(t_, Fs_, X_);
-    if (p_ > 0) product_into<Accumulate::add>(t_, Aps_, pr);
+    // X^- = F X + G_p p in place (F = [[A1, Af], [0, I]]: the force rows stay)
+    product_pair_into<Accumulate::assign>(t_, Fs_, X_, Aps_, pr);
     X_.template segment<Z>(0, z_) = t_.template segment<Z>(0, z_);
     ++steps_;
     const int active = active_rows(lay_, mask);
     if (active == 0) return Status::predict_only;
-    if (!mask.any() && opt_.compress_measurement) return update_compressed(y);
     nu_ = y;
     product_into<Accumulate::subtract>(nu_, Hz_, X_.template segment<Z>(0, z_));
     if (mask.any()) {
@@ -231,7 +233,15 @@ class SteadyStateKalmanCore {
       const double nis = sum_of_squares(w_);
       if (gate(nis, mask.any() ? active : ny_, nis)) return Status::outlier_rejected;
     }
-    product_into<Accumulate::add>(X_, K_, nu_);
+    // a finite but absurd input can overflow K nu (an Inf innovation, or a NaN statistic that
+    // passes the gate's comparison): never taken, the state stays X^- (a rejection)
+    auto dx = dx_.template segment<X>(0, x_);
+    product_into<Accumulate::assign>(dx, K_, nu_);
+    if (!all_finite(dx)) {
+      ++rejections_;
+      return Status::outlier_rejected;
+    }
+    X_ += dx;
     return mask.any() ? Status::masked : Status::ok;
   }
 
@@ -253,6 +263,7 @@ class SteadyStateKalmanCore {
   std::uint64_t steps() const noexcept { return steps_; }
   /// The statistic the gate tested last (header comment: the in-range part on the fast path).
   double last_nis() const noexcept { return nis_; }
+  /// Innovation log-likelihood of the last update (kept up to date when compute_likelihood is set).
   double last_log_likelihood() const noexcept { return loglik_; }
   Status status() const noexcept { return status_; }
   int r() const noexcept { return r_; }
@@ -283,7 +294,7 @@ class SteadyStateKalmanCore {
   /// (last_nis()); nis: the whole nu^T S^-1 nu, for the log-likelihood.
   bool gate(double statistic, int dof, double nis) noexcept {
     nis_ = statistic;
-    loglik_ = -0.5 * (nis + logdetS_ + ny_ * log_two_pi);
+    if (opt_.compute_likelihood) loglik_ = -0.5 * (nis + logdetS_ + ny_ * log_two_pi);
     if (opt_.gate_probability < 1.0 && statistic > gate_(dof)) {
       if (reacquiring_) return false;
       ++rejections_;
@@ -296,24 +307,46 @@ class SteadyStateKalmanCore {
     return false;
   }
 
-  template <class DY>
-  Status update_compressed(const Eigen::MatrixBase<DY>& y) noexcept {
-    // Whitened innovation w = [w_c; w_r] = [L_c^-1 (z_m - Hc X^-); L_w^T y] with z_m = C_c y and
-    // Hc X^- = X^-_c (its whitened rows are in t_), nu^T S^-1 nu = |w|^2, the gate on |w_c|^2
-    // (header comment), and X = X^- + (K_c L_c) w_c: constant-matrix products, no substitution.
+  template <class DY, class DP>
+  Status step_compressed(const Eigen::MatrixBase<DY>& y, const Eigen::MatrixBase<DP>& pr) noexcept {
+    // X^- = F X + G_p p (F = [[A1, Af], [0, I]]: the force rows stay) with its whitened
+    // compressed rows L_c^-1 X^-_c below it in t_, and the whitened innovation
+    // w = [w_c; w_r] = [L_c^-1 (z_m - Hc X^-); L_w^T y] with z_m = C_c y: nu^T S^-1 nu = |w|^2, the
+    // gate on |w_c|^2 (header comment), X = X^- + (K_c L_c) w_c. Constant-matrix products only.
+    product_pair_into<Accumulate::assign>(t_, Fs_, X_, Aps_, pr);
     product_into<Accumulate::assign>(wc_, CLc_, y);
-    wc_ -= t_.template segment<NC>(z_, nc_);
+    auto wc = wc_.template segment<NC>(0, nc_);
+    wc -= t_.template segment<NC>(z_, nc_);
+    const double in_range = sum_of_squares(wc);
+    // The NaN/Inf check of the input, folded into the statistic: a non-finite entry of y or p
+    // reaches every entry of w_c (every column of L_c^-1 C_c and of the prediction's matrices
+    // multiplies it; 0 * NaN and 0 * Inf are NaN), so |w_c|^2 is finite unless the input is not
+    // or a finite input overflows it. The state is not written yet.
+    if (!std::isfinite(in_range)) {
+      if (!(all_finite(y) && all_finite(pr))) return Status::rejected_nan;
+      // finite but absurd input (|w_c|^2 overflows, or Inf - Inf in it): never an update, whether
+      // the gate is on or not (a NaN statistic would pass the gate's comparison)
+      X_.template segment<Z>(0, z_) = t_.template segment<Z>(0, z_);  // X^-
+      ++steps_;
+      ++rejections_;
+      nis_ = in_range;
+      return Status::outlier_rejected;
+    }
+    ++steps_;
     if (gate_or_likelihood()) {
-      const double in_range = sum_of_squares(wc_);
       double residual = 0.0;
       if (opt_.compute_likelihood) {
         product_into<Accumulate::assign>(ww_, LwT_, y);
         residual = sum_of_squares(ww_);
       }
-      if (gate(in_range, nc_, in_range + residual)) return Status::outlier_rejected;
+      if (gate(in_range, nc_, in_range + residual)) {
+        X_.template segment<Z>(0, z_) = t_.template segment<Z>(0, z_);  // X^-
+        return Status::outlier_rejected;
+      }
     }
-    product_into<Accumulate::assign>(dx_, Kw_, wc_);
-    X_ += dx_.template segment<X>(0, x_);
+    product_into<Accumulate::assign>(dx_, Kw_, wc);
+    X_.template segment<Z>(0, z_) = t_.template segment<Z>(0, z_) + dx_.template segment<Z>(0, z_);
+    X_.template segment<Q>(z_, q_) += dx_.template segment<Q>(z_, q_);
     return Status::ok;
   }
 
@@ -331,7 +364,9 @@ class SteadyStateKalmanCore {
   Mat<X, X> P_;
   Mat<NY, NY> Linv_;
   int nc_ = 0, c0_ = 0;
-  Mat<NC, NY> CLc_;  // L_c^-1 C_c
+  static constexpr int PK = Eigen::internal::packet_traits<double>::size;
+  static constexpr int NCK = NC == Eigen::Dynamic ? Eigen::Dynamic : (NC + PK - 1) / PK * PK;
+  Mat<NCK, NY> CLc_;  // L_c^-1 C_c, zero rows below nc_
   Mat<NW, NY> LwT_;  // L_w^T
   Mat<XK, NC> Kw_;   // K_c L_c, zero rows below x_
   double logdetS_ = 0.0;
@@ -339,7 +374,7 @@ class SteadyStateKalmanCore {
   DareSolution dare_;
   Vec<X> X_;
   Vec<ZC> t_;        // [X^-_z; L_c^-1 X^-_c]
-  Vec<NC> wc_;       // whitened compressed innovation
+  Vec<NCK> wc_;      // whitened compressed innovation (head nc_)
   Vec<NW> ww_;       // L_w^T y
   Vec<XK> dx_;       // (K_c L_c) w_c
   Vec<NY> nu_, w_;
