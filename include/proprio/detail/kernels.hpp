@@ -11,6 +11,16 @@
 
 namespace proprio::detail {
 
+/// Forces a lambda inline (GCC, Clang): the term lambdas of matvec_fixed() hold the partial sums
+/// by reference, and an outlined lambda keeps them in memory. Measured: with the prediction's two
+/// products in one set of partial sums (32 rows, r = 8), GCC outlined it and the steady-state
+/// step went from 70 to 90-110 ns.
+#if defined(__GNUC__) || defined(__clang__)
+#define PROPRIO_LAMBDA_INLINE __attribute__((always_inline))
+#else
+#define PROPRIO_LAMBDA_INLINE
+#endif
+
 /// True when both sizes of the expression are known at compile time.
 template <class D>
 inline constexpr bool fixed_size_v = D::RowsAtCompileTime != Eigen::Dynamic && D::ColsAtCompileTime != Eigen::Dynamic;
@@ -216,8 +226,8 @@ EIGEN_ALWAYS_INLINE void matvec_fixed(Eigen::MatrixBase<DD>& dst, const Terms& t
   SplitColumn<Rows> acc[nk];
   if (used == 0) acc[0].zero();
   if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
-  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
-    terms(k, [&](const auto& col, double bk) {
+  for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) PROPRIO_LAMBDA_INLINE {
+    terms(k, [&](const auto& col, double bk) PROPRIO_LAMBDA_INLINE {
       if (Mode == Accumulate::subtract) bk = -bk;
       if (first && (Mode == Accumulate::assign || c > 0)) acc[c].set(col, bk);
       else acc[c].add(col, bk);
