@@ -37,6 +37,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "proprio/detail/common.hpp"
 #include "proprio/estimator.hpp"
 #include "proprio/status.hpp"
 
@@ -54,16 +55,6 @@ struct SwitchingOptions {
 };
 
 namespace detail {
-
-template <class F, std::size_t... I>
-constexpr void visit_index_impl(std::size_t i, F& f, std::index_sequence<I...>) {
-  (void)((i == I ? (f(std::integral_constant<std::size_t, I>{}), true) : false) || ...);
-}
-/// Calls f(std::integral_constant<size_t, i>) for a run-time i < N (a chain of compares, inlined).
-template <std::size_t N, class F>
-constexpr void visit_index(std::size_t i, F&& f) {
-  visit_index_impl(i, f, std::make_index_sequence<N>{});
-}
 
 template <class Models, class Seq>
 struct transfer_tuple;

@@ -6,13 +6,27 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 #include "proprio/detail/kernels.hpp"
 #include "proprio/sensors.hpp"
 #include "proprio/status.hpp"
 
 namespace proprio::detail {
+
+template <class F, std::size_t... I>
+constexpr void visit_index_impl(std::size_t i, F& f, std::index_sequence<I...>) {
+  (void)((i == I ? (f(std::integral_constant<std::size_t, I>{}), true) : false) || ...);
+}
+/// Calls f(std::integral_constant<size_t, i>) for a run-time i < N (a chain of compares, inlined).
+template <std::size_t N, class F>
+constexpr void visit_index(std::size_t i, F&& f) {
+  visit_index_impl(i, f, std::make_index_sequence<N>{});
+}
+
 
 /// Every entry of v is finite: v - v is 0 for a finite entry and NaN for NaN or +-Inf, and the
 /// NaN survives the sum (vectorized; Eigen's allFinite() tests entry by entry with a branch each).
