@@ -12,4 +12,5 @@
 #include "proprio/strategies/momentum_observer.hpp"
 #include "proprio/estimator.hpp"
 #include "proprio/switching.hpp"
+#include "proprio/moving_contact.hpp"
 #include "proprio/dynamic.hpp"

@@ -14,7 +14,9 @@ set(PROPRIO_CF_CASES
   "static_strategy_with_chambers|StaticLeastSquares is quasi-static without actuation"
   "unobservable_sensor_set|this sensor set is marked unobservable by the generator"
   "not_a_model|Model::A1\\(\\) must return Eigen::Matrix<double, 2r, 2r>"
-  "static_response_wrong_size|size mismatch: Sensors::static_response\\(\\) must return Eigen::Matrix<double, 6\\*imus, Model::q>")
+  "static_response_wrong_size|size mismatch: Sensors::static_response\\(\\) must return Eigen::Matrix<double, 6\\*imus, Model::q>"
+  "moving_contact_with_chambers|MovingContactEstimator does not support pressure chambers yet"
+  "moving_contact_without_sensor_list|MovingContactEstimator needs a cases type with")
 
 foreach(entry IN LISTS PROPRIO_CF_CASES)
   string(FIND "${entry}" "|" bar)

@@ -4,10 +4,13 @@
 // Eigen::internal::set_is_malloc_allowed(false), with eigen_assert made active even in Release
 // (it also checks every block size on the way).
 #include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <new>
+#include <vector>
 
 namespace proprio_test {
 inline std::atomic<long> eigen_assert_failures{0};
@@ -162,6 +165,35 @@ TEST(Allocation, SwitchingStepsAndSwitches) {
   EXPECT_EQ(k, 0);
   EXPECT_EQ(eigen_assert_failures.load(), 0);
   EXPECT_GT(sched.switches(), 0u);
+}
+
+TEST(Allocation, MovingContactStepsSpawnsAndSwitches) {
+  using Moving = MovingContactEstimator<ChainMovingCases>;
+  using CN = NoiseFor<Chain0, ChainImus<Chain0>>;
+  const CN n = diagonal_noise<CN>(1e-6, 1e-14, 1e-8);
+  MovingContactOptions o;
+  o.challenger_force_sigma = 0.1;
+  o.initial_force_variance = 0.25;
+  auto est = std::make_unique<Moving>(Moving::NoiseTuple{n, n, n}, o);  // construction may allocate
+  ASSERT_EQ(est->status(), Status::ok);
+  // the record first (allocates): the load on case 0, then 2, then 1 (exact superposition)
+  ChainReducedSuperposition truth;
+  std::vector<Vec<24>> ys;
+  for (int k = 0; k < 1500; ++k) ys.push_back(truth.step(k < 500 ? 0 : k < 1000 ? 2 : 1, Eigen::Vector3d(0.3, 0.1, -0.25)));
+  Vec<24> nan = ys[0];
+  nan(3) = std::nan("");
+  const long k = allocations_in([&] {
+    for (std::size_t i = 0; i < ys.size(); ++i) {
+      est->step(ys[i]);
+      if (i % 100 == 7) est->step(nan);
+      if (i % 100 == 9) est->step(ys[i], ImuMask::only_missing(0));
+      est->node_displacements();
+      est->force();
+    }
+  });
+  EXPECT_EQ(k, 0);
+  EXPECT_EQ(eigen_assert_failures.load(), 0);
+  EXPECT_GE(est->switches(), 2u);
 }
 
 TEST(Allocation, ImuTracker) {

@@ -162,4 +162,31 @@ struct ChainSimulator {
   }
 };
 
+/// The cases with their sensor sets, for MovingContactEstimator.
+struct ChainMovingCases {
+  using models = std::tuple<Chain0, Chain1, Chain2>;
+  using sensors = std::tuple<ChainImus<Chain0>, ChainImus<Chain1>, ChainImus<Chain2>>;
+};
+
+/// The reduced models as the truth: each case's state driven by the force while the load is on
+/// it, free otherwise (the superposition the estimator assumes; no static correction: ChainImus
+/// has no static_response()).
+struct ChainReducedSuperposition {
+  Eigen::Matrix<double, 18, 1> z[3] = {Eigen::Matrix<double, 18, 1>::Zero(), Eigen::Matrix<double, 18, 1>::Zero(),
+                                       Eigen::Matrix<double, 18, 1>::Zero()};
+  template <class C>
+  static Eigen::Matrix<double, 24, 1> measure_one(const Eigen::Matrix<double, 18, 1>& z) {
+    Eigen::Matrix<double, 24, 1> y;
+    y << ChainImus<C>::HU1() * z.head<9>(), ChainImus<C>::HU1() * z.tail<9>();
+    return y;
+  }
+  Eigen::Matrix<double, 24, 1> step(int loaded, const Eigen::Vector3d& f) {
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    z[0] = Chain0::A1() * z[0] + Chain0::Af() * (loaded == 0 ? f : zero);
+    z[1] = Chain1::A1() * z[1] + Chain1::Af() * (loaded == 1 ? f : zero);
+    z[2] = Chain2::A1() * z[2] + Chain2::Af() * (loaded == 2 ? f : zero);
+    return measure_one<Chain0>(z[0]) + measure_one<Chain1>(z[1]) + measure_one<Chain2>(z[2]);
+  }
+};
+
 }  // namespace proprio_test
