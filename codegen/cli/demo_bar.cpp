@@ -40,11 +40,9 @@ codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, dou
   o.switch_period = switch_period;
   if (switch_period > 0.0) {
     // A moving contact presses: a mean force of kMovingMeanOverRms x the random part's RMS, in the
-    // bending plane (x, y; the bar's axis is z), lifting off and landing again over
-    // kMovingTaperS at each change of segment: 1 s, longer than the first mode's period (0.67 s),
-    // so that landing does not ring the bar (3 % damping: the ringing outlives a 2 s dwell). With
-    // 0.3 and 0.5 s tapers, the true case's quasi-static residual of the noise-free H x was
-    // 0.72 and 0.36 (in units of R, over the record) against 3e-4 with 1 s, docs/demo.md.
+    // bending plane (x, y; the bar's axis is z), moved to the next segment over kMovingTaperS (0:
+    // abruptly; with a lift-off and landing over 1 s, sessions 4-12, the bar did not ring but the
+    // load was near zero at each change, docs/demo.md).
     o.force_mean = Eigen::Vector3d(1, 1, 0) * (kMovingMeanOverRms * force_rms / std::sqrt(2.0));
     o.switch_taper = kMovingTaperS;
   }
@@ -171,7 +169,7 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
 
 std::vector<StudyResult> run_bar_studies(const Settings& s) {
   const std::vector<int> schedule = s.quick ? std::vector<int>{9, 5} : std::vector<int>{9, 5, 7, 3, 8, 6};
-  const double period = 2.0;  // 2 x kMovingTaperS of lift-off and landing fit in a dwell
+  const double period = 2.0;  // s per segment
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "bar.yaml", {StudyCase::name});
   check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, StudyCase::U1_out(),
                              output_nodes<bar::info>());

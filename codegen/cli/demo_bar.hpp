@@ -17,11 +17,18 @@ using StudySensors = bar::seg7_sensors;
 
 inline constexpr double kForceCutoffHz = 0.15;
 // Moving contact (bar_inputs): mean force over the random part's RMS, the random part's static
-// tip deflection over the length, and the lift-off / landing taper at a change of segment.
+// tip deflection over the length, and the taper at a change of segment: 0, a sustained press
+// moved abruptly (a finger sliding to the next segment). The moving-contact estimator needs the
+// load at the change to see where it went; a lift-off and landing carry no load at the change
+// (docs/demo.md, "Moving contact").
 inline constexpr double kMovingMeanOverRms = 3.0;
 inline constexpr double kMovingRmsFraction = 0.03;
-inline constexpr double kMovingTaperS = 1.0;
-// The identification score's force prior (StaticLeastSquaresOptions::identification_force_sigma)
+inline constexpr double kMovingTaperS = 0.0;
+// The moving-contact estimator's factor on the rate rows' noise variance (docs/demo.md: the
+// reduced models miss the first milliseconds of a move's response, which the gyro rows see
+// most; measured on four records, not derived: x 600 and x 3000 lose dwells, x 1000-1500 none).
+inline constexpr double kMovingRateNoiseScale = 1000.0;
+// The static bank's identification force prior (StaticLeastSquaresOptions::identification_force_sigma)
 // in units of the moving force's random-part RMS: 30, about 10x the mean force (kMovingMeanOverRms).
 // Chosen on the noise-free per-sample leads of the true case over every other, from the generated
 // static responses (docs/demo.md), not on the record: of 10, 30 and 100x, 30x has the largest

@@ -1,11 +1,17 @@
-// `proprio demo`, bar moving-contact study (MATH.md §8, beyond the thesis): the contact moves
-// between segments and a SwitchingEstimator over the 10 generated static estimators identifies it.
+// `proprio demo`, bar moving-contact study (MATH.md §8, beyond the thesis): a sustained press moves
+// abruptly between segments; the MovingContactEstimator over the 10 generated cases
+// (include/proprio/moving_contact.hpp, docs/math.md §8b) identifies the segment and estimates the
+// force and shape. The SwitchingEstimator bank over the 10 static estimators (identify mode) runs
+// on the same record for comparison.
 #include "demo_bar.hpp"
+
+#include "proprio/moving_contact.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace proprio::cli::demo {
 namespace {
@@ -41,23 +47,70 @@ auto make_bank(std::index_sequence<I...>, const SwitchingOptions& options, doubl
   return std::make_unique<Bank>(bank_member<I>(heading_drift_rad, force_sigma)..., options);
 }
 
-// One identification setting of the bank: the switching options, the sigma of R's heading-drift
-// term (0: none) and the force prior's sigma (infinity: none; StaticLeastSquaresOptions).
-struct BankSetting {
-  SwitchingOptions switching;
-  double heading_drift_rad;
-  double force_sigma;
+// The MovingContactEstimator's noise for one case (docs/demo.md, "Moving contact"): the
+// generator's default with the heading-drift term; the rate rows' variance x rate_scale (the
+// reduced models miss the first milliseconds of a move's response, which the gyro rows see most);
+// C_f x 0.01 on the force directions the IMUs see (`visible`, contact x, y, z) and x 1e-6 on the
+// others (the bar's axial force: a random walk there is state the IMUs cannot correct, and it
+// leaks into the rates).
+template <std::size_t I>
+NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(double rate_scale, const Eigen::MatrixXd& visible) {
+  using M = CaseModel<I>;
+  using S = CaseSensors<I>;
+  auto n = with_heading_drift<bar::info, M, S>(default_noise<M, S>(), kHeadingDriftRad);
+  auto R = n.R();
+  constexpr int nd = 6 * S::imus;
+  R.template topLeftCorner<nd, nd>() *= rate_scale;
+  const Eigen::MatrixXd Pv = M::force_basis().transpose() * visible * visible.transpose() * M::force_basis();
+  const Eigen::MatrixXd T = 0.1 * Pv + 1e-3 * (Eigen::MatrixXd::Identity(M::q, M::q) - Pv);
+  const Mat<M::q, M::q> Cf = T * n.Cf() * T;
+  auto out = NoiseFor<M, S>::make(R, n.Qz(), Cf);
+  if (!out.valid()) throw codegen::Error(std::string("moving-contact noise of case ") + M::name + " is not valid");
+  return out;
+}
+
+using Detector = MovingContactEstimator<bar::cases>;
+
+template <std::size_t... I>
+std::unique_ptr<Detector> make_detector(std::index_sequence<I...>, const MovingContactOptions& o, double rate_scale,
+                                        const Eigen::MatrixXd& visible) {
+  return std::make_unique<Detector>(Detector::NoiseTuple{detector_noise<I>(rate_scale, visible)...}, o);
+}
+
+// One setting of the moving-contact estimator: its options and the rate rows' variance factor.
+struct DetectorSetting {
+  std::string label;
+  MovingContactOptions options;
+  double rate_scale;
 };
 
-nlohmann::json setting_json(const BankSetting& b) {
-  const SwitchingOptions& so = b.switching;
-  return {{"score", so.score == SwitchingOptions::Score::cusum ? "cusum" : "forgotten"},
-          {"forgetting", so.forgetting},
-          {"hysteresis", so.hysteresis},
-          {"dwell", so.dwell},
-          {"heading_drift_rad", b.heading_drift_rad},
-          // null: no prior (JSON has no infinity)
-          {"force_prior_sigma_n", std::isinf(b.force_sigma) ? nlohmann::json(nullptr) : nlohmann::json(b.force_sigma)}};
+nlohmann::json setting_json(const DetectorSetting& d) {
+  const MovingContactOptions& o = d.options;
+  return {{"setting", d.label},
+          {"rate_noise_scale", d.rate_scale},
+          {"spawn_every", o.spawn_every},
+          {"window", o.window},
+          {"threshold", o.threshold},
+          {"delay", o.delay},
+          {"margin", o.margin},
+          {"max_wait", o.max_wait},
+          {"drop_lead", o.drop_lead},
+          {"challenger_force_sigma_n", o.challenger_force_sigma}};
+}
+
+// Fraction of each dwell's samples (more than grace_s after its start) on the right case.
+std::vector<double> per_dwell_accuracy(const Trace& tr, double grace_s) {
+  const std::size_t grace = static_cast<std::size_t>(std::lround(grace_s / tr.dt));
+  std::vector<double> out;
+  std::size_t start = 0;
+  for (std::size_t k = 1; k <= tr.case_true.size(); ++k) {
+    if (k < tr.case_true.size() && tr.case_true[k] == tr.case_true[k - 1]) continue;
+    std::size_t right = 0, counted = 0;
+    for (std::size_t i = start + (start > 0 ? grace : 0); i < k; ++i, ++counted) right += tr.case_est[i] == tr.case_true[i];
+    if (counted > 0) out.push_back(static_cast<double>(right) / static_cast<double>(counted));
+    start = k;
+  }
+  return out;
 }
 
 }  // namespace
@@ -65,6 +118,7 @@ nlohmann::json setting_json(const BankSetting& b) {
 StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, const std::vector<int>& schedule, double period) {
   const double duration = period * static_cast<double>(schedule.size());
   const double force_rms = force_rms_for(run, schedule, kMovingRmsFraction);
+  const double force_mean = kMovingMeanOverRms * force_rms;  // |mean force| (bar_inputs)
   const codegen::InputSeries inputs = bar_inputs(schedule, force_rms, duration, period, 12);
   ImuFrontEnd<bar::info, StudySensors> imu(run.model, 22);
   imu.level_on_first_sample();
@@ -85,68 +139,81 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
     x_out.push_back(std::move(xo));
   }, /*from_static_equilibrium=*/true);
 
-  // 2. The switching bank on the record, as the real-time loop would run it, for a few
-  //    identification settings; the first is the reported one (below), the others show the
-  //    sensitivity.
   const Eigen::MatrixXd visible = visible_force_directions<StudyCase, StudySensors>(force_rms).first;
   if (!every_case_estimates_xyz(std::make_index_sequence<bar::cases::count>{}))
     throw codegen::Error("bar moving contact: a case removed a force direction (force_basis() is not the identity), so the "
                          "cases' forces are not comparable component by component");
-  // scores (optional): every case's identification score per sample, the forgotten score or the
-  // CUSUM lead as the setting says (the report's score figure, of the reported setting)
-  using Scores = std::array<double, bar::cases::count>;
-  auto replay = [&](const BankSetting& b, std::vector<Scores>* scores) {
-    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, b.switching, b.heading_drift_rad, b.force_sigma);
-    if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));
+  using Leads = std::array<double, bar::cases::count>;
+  // 2. An estimator on the record, as the real-time loop would run it.
+  auto replay = [&](auto& est, std::vector<Leads>* leads) {
     Trace tr;
     tr.dt = inputs.dt;
     for (std::size_t k = 0; k < ys.size(); ++k) {
       Status st = Status::ok;
-      tr.latency_ns.push_back(timed_ns([&] { st = bank->step(ys[k], masks[k]); }));
+      tr.latency_ns.push_back(timed_ns([&] { st = est.step(ys[k], masks[k]); }));
       tr.status.push_back(static_cast<int>(st));
       tr.t.push_back(inputs.time(static_cast<long>(k)));
       tr.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
-      tr.force_est.push_back(bank->force());
-      tr.shape_err2.push_back((x_out[k] - bank->node_displacements()).squaredNorm());
+      tr.force_est.push_back(est.force());
+      tr.shape_err2.push_back((x_out[k] - est.node_displacements()).squaredNorm());
       tr.shape_norm2.push_back(x_out[k].squaredNorm());
       tr.case_true.push_back(inputs.contact[k]);
-      tr.case_est.push_back(static_cast<int>(bank->active_case()));
-      if (scores) scores->push_back(bank->likelihood_scores());
+      tr.case_est.push_back(static_cast<int>(est.active_case()));
+      if constexpr (std::is_same_v<std::decay_t<decltype(est)>, Detector>)
+        if (leads) leads->push_back(est.leads());
     }
     return tr;
   };
-  std::vector<BankSetting> settings;
-  constexpr double no_prior = std::numeric_limits<double>::infinity();
-  auto setting = [&](SwitchingOptions::Score score, double forgetting, double hysteresis, double drift, double force_sigma) {
-    SwitchingOptions so;
-    so.mode = SwitchingOptions::Mode::identify;
-    so.initial_case = static_cast<std::size_t>(schedule.front());
-    so.score = score;
-    so.forgetting = forgetting;
-    so.hysteresis = hysteresis;
-    settings.push_back({so, drift, force_sigma});
-  };
-  using Score = SwitchingOptions::Score;
-  // The reported setting first: the forgotten score (0.995, hysteresis 5) with a weak force prior,
-  // sigma_f = kMovingForcePrior x the force's RMS (about 10x its mean), which rejects a case when
-  // it needs a force far beyond the run's (a segment nearer the clamp than every IMU,
-  // docs/demo.md). It scored best of the sweep on both the quick and the full record.
-  for (double k : {kMovingForcePrior, 10.0, 100.0}) setting(Score::forgotten, 0.995, 5.0, kHeadingDriftRad, k * force_rms);
-  for (double k : {kMovingForcePrior, 10.0, 100.0}) setting(Score::cusum, 1.0, 20.0, kHeadingDriftRad, k * force_rms);
-  for (double drift : {kHeadingDriftRad, 0.0}) {
-    for (double hysteresis : {20.0, 5.0, 50.0}) setting(Score::cusum, 1.0, hysteresis, drift, no_prior);
-    for (double forgetting : {0.995, 0.98, 0.999})
-      for (double hysteresis : {20.0, 5.0}) setting(Score::forgotten, forgetting, hysteresis, drift, no_prior);
+  // The reported setting first, then its sensitivity (docs/demo.md).
+  MovingContactOptions base;
+  base.initial_case = static_cast<std::size_t>(schedule.front());
+  base.challenger_force_sigma = 0.3 * force_mean;
+  base.initial_force_variance = force_mean * force_mean;
+  std::vector<DetectorSetting> settings{{"reported", base, kMovingRateNoiseScale}};
+  settings.push_back({"rate rows x 300", base, 300.0});
+  settings.push_back({"rate rows x 3000", base, 3000.0});
+  {
+    MovingContactOptions o = base;
+    o.margin = 0.0;
+    settings.push_back({"no margin", o, kMovingRateNoiseScale});
+  }
+  {
+    MovingContactOptions o = base;
+    o.spawn_every = 5;
+    o.window = 5;
+    settings.push_back({"spawn every 5, window 5", o, kMovingRateNoiseScale});
   }
   nlohmann::json sweep = nlohmann::json::array();
   Trace tr;
-  std::vector<Scores> scores;
+  std::vector<Leads> leads;
   for (std::size_t i = 0; i < settings.size(); ++i) {
-    Trace t = replay(settings[i], i == 0 ? &scores : nullptr);
+    auto est = make_detector(std::make_index_sequence<bar::cases::count>{}, settings[i].options, settings[i].rate_scale, visible);
+    if (est->status() != Status::ok) throw codegen::Error(std::string("bar moving-contact estimator: ") + to_string(est->status()));
+    Trace t = replay(*est, i == 0 ? &leads : nullptr);
     nlohmann::json m = identification_metrics(t, 0.05);
     m.update(setting_json(settings[i]));
+    m["force_rel_rms_error"] = force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s)["force_rel_rms_error"]["total"];
+    m["case_identification_accuracy_per_dwell"] = per_dwell_accuracy(t, 0.05);
     sweep.push_back(m);
     if (i == 0) tr = std::move(t);
+  }
+  // 3. For comparison: the SwitchingEstimator over the 10 static estimators in identify mode
+  //    (the forgotten quasi-static likelihood ratio with a force prior, sessions 4-6).
+  nlohmann::json bank_metrics;
+  {
+    SwitchingOptions so;
+    so.mode = SwitchingOptions::Mode::identify;
+    so.initial_case = static_cast<std::size_t>(schedule.front());
+    so.score = SwitchingOptions::Score::forgotten;
+    so.forgetting = 0.995;
+    so.hysteresis = 5.0;
+    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so, kHeadingDriftRad, kMovingForcePrior * force_rms);
+    if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));
+    Trace t = replay(*bank, nullptr);
+    bank_metrics = identification_metrics(t, 0.05);
+    bank_metrics["force_rel_rms_error"] = force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s)["force_rel_rms_error"]["total"];
+    bank_metrics["estimator"] = "SwitchingEstimator, 10 StaticLeastSquares cases, identify mode (forgotten 0.995, hysteresis 5, force prior)";
+    bank_metrics["step_latency_ns_median"] = median(t.latency_ns);
   }
 
   nlohmann::json j = {{"study", "bar_moving_contact"},
@@ -159,73 +226,69 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
                          return a;
                        }()},
                       {"switch_period_s", period},
+                      {"force_mean_n", force_mean},
+                      {"force_rms_n", force_rms},
                       {"r", StudyCase::r},
                       {"imus", StudySensors::imus},
-                      {"estimator", "SwitchingEstimator over the 10 generated StaticLeastSquares cases, identify mode"},
+                      {"estimator", "MovingContactEstimator over the 10 generated cases (superposition, challengers per change time)"},
                       {"shape_nodes", "the generated output nodes (IMU plates, segment centres)"},
                       {"duration_s", duration},
                       {"settling_s", s.settle_s}};
   j.update(shape_metrics(tr, static_cast<int>(out_nodes.size()), s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j.update(identification_metrics(tr, 0.05));
-  // The same on the samples more than half a landing after each change, when the force is past
-  // half its level: what the bank does once there is a load to locate (docs/demo.md).
-  j["case_identification_accuracy_after_landing"] = identification_metrics(tr, 0.5 * kMovingTaperS)["case_identification_accuracy"];
+  j["case_identification_accuracy_per_dwell"] = per_dwell_accuracy(tr, 0.05);
   j["identification_settings"] = setting_json(settings[0]);
   j["identification_sweep"] = sweep;
+  j["static_bank_comparison"] = bank_metrics;
   j["step_latency_ns_median"] = median(tr.latency_ns);
 
   StudyResult res;
   std::vector<double> ct, ce;
   for (std::size_t k = 0; k < tr.t.size(); ++k) ct.push_back(tr.case_true[k]), ce.push_back(tr.case_est[k]);
   const std::filesystem::path fig = s.out / "figures";
-  res.figures.push_back(plot(fig, "bar_moving_contact", "Bar: moving contact identified by the switching estimator", "t (s)",
+  res.figures.push_back(plot(fig, "bar_moving_contact", "Bar: moving contact identified by the moving-contact estimator", "t (s)",
                              {{"segment", {{"true segment", tr.t, ct, "steps lw 2"}, {"identified", tr.t, ce, "steps"}}},
                               {"|f| (N)", {{"truth", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_true) o.push_back(f.norm()); return o; }()},
                                            {"estimate", tr.t, [&] { std::vector<double> o; for (auto& f : tr.force_est) o.push_back(f.norm()); return o; }()}}}}));
-  // Each case's score minus the true case's (> 0: that wrong case leads; with the CUSUM score the
-  // leads are over the active case, so the true case's is 0 while it is active), clipped to
-  // [-400, 100] so that the near-ties, which decide, stay readable.
+  // Each case's best challenger lead over the active filter (the active case's is 0), clipped to
+  // [-100, 100]: a lead past the threshold starts a decision.
   {
     std::vector<Curve> curves;
     for (std::size_t c = 0; c < bar::cases::count; ++c) {
       std::vector<double> d;
-      for (std::size_t k = 0; k < scores.size(); ++k) {
-        const int truth = tr.case_true[k];
-        const double lead = truth >= 0 ? scores[k][c] - scores[k][static_cast<std::size_t>(truth)] : 0.0;
-        d.push_back(std::clamp(lead, -400.0, 100.0));
-      }
+      for (const Leads& l : leads) d.push_back(std::isfinite(l[c]) ? std::clamp(l[c], -100.0, 100.0) : -100.0);
       curves.push_back({bar::info::case_names[c], tr.t, std::move(d), "lines"});
     }
     res.figures.push_back(plot(fig, "bar_identification_scores",
-                               "Bar, moving contact: each case's score minus the true case's (> 0: a wrong case leads)", "t (s)",
-                               {{"score lead (log-likelihood)", std::move(curves)}}));
+                               "Bar, moving contact: each case's best challenger lead over the active filter", "t (s)",
+                               {{"lead (log-likelihood)", std::move(curves)}}));
   }
   std::ostringstream md;
   md << "## Bar, moving contact (beyond the thesis: MATH.md §8 with case identification)\n\n"
-     << "The contact moves every " << fmt(period) << " s through the segments " << j["schedule"].dump()
-     << "; a `SwitchingEstimator` over all " << bar::cases::count << " generated static estimators picks the active case "
-     << "by the likelihood ratio of each case's quasi-static hypothesis with a weak prior on the contact force, with "
-     << "hysteresis; R carries the heading-drift term (docs/demo.md).\n\n"
+     << "A press of " << fmt(force_mean) << " N (plus a random part of " << fmt(force_rms) << " N RMS) moves abruptly every "
+     << fmt(period) << " s through the segments " << j["schedule"].dump()
+     << ". The `MovingContactEstimator` (docs/math.md §8b) superposes the cases' reduced responses: the segment the "
+     << "load left keeps its state as a free remnant, and challengers \"the load moved to segment b now\", spawned every "
+     << settings[0].options.spawn_every << " samples, compete with the active filter by their innovation log-likelihood "
+     << "(docs/demo.md).\n\n"
      << "| quantity | value |\n|---|---|\n"
      << "| case identification accuracy (> 50 ms after each change) | " << fmt(j["case_identification_accuracy"].get<double>()) << " |\n"
-     << "| the same, > " << fmt(0.5 * kMovingTaperS) << " s after each change (the force past half its level) | "
-     << fmt(j["case_identification_accuracy_after_landing"].get<double>()) << " |\n"
+     << "| per dwell | " << j["case_identification_accuracy_per_dwell"].dump() << " |\n"
      << "| switch latency, mean | " << fmt(j["switch_latency_ms"].get<double>()) << " ms |\n"
      << "| shape relative RMS error (output nodes) | " << fmt(j["shape_rel_rms_error"].get<double>()) << " |\n"
-     << "| force relative RMS error | " << fmt(j["force_rel_rms_error"]["total"].get<double>()) << " |\n"
-     << "| step latency of the bank, median | " << fmt(j["step_latency_ns_median"].get<double>()) << " ns |\n\n"
+     << "| force relative RMS error (observable directions) | " << fmt(j["force_rel_rms_error"]["total"].get<double>()) << " |\n"
+     << "| step latency, median | " << fmt(j["step_latency_ns_median"].get<double>()) << " ns |\n"
+     << "| static bank (comparison): accuracy, force error | " << fmt(bank_metrics["case_identification_accuracy"].get<double>())
+     << ", " << fmt(bank_metrics["force_rel_rms_error"].get<double>()) << " |\n\n"
      << "![moving contact](figures/bar_moving_contact.png)\n\n"
-     << "![identification scores](figures/bar_identification_scores.png)\n\n"
-     << "Sensitivity to the identification settings (same record; heading drift: the sigma of R's heading-drift term, "
-     << "0 = none; score: Page's CUSUM lead over the active case, or the exponentially forgotten log-likelihood; "
-     << "force prior: the sigma of the score's contact-force prior, - = none):\n\n"
-     << "| heading drift (rad) | score | forgetting | hysteresis | force prior (N) | accuracy | switch latency |\n|---|---|---|---|---|---|---|\n";
+     << "![identification leads](figures/bar_identification_scores.png)\n\n"
+     << "Sensitivity (same record; rate rows: the factor on the rate rows' noise variance):\n\n"
+     << "| setting | rate rows | accuracy | switch latency | force error |\n|---|---|---|---|---|\n";
   for (const auto& m : sweep)
-    md << "| " << m["heading_drift_rad"].get<double>() << " | " << m["score"].get<std::string>() << " | "
-       << (m["score"] == "cusum" ? std::string("-") : fmt(m["forgetting"].get<double>())) << " | " << m["hysteresis"].get<double>() << " | "
-       << (m["force_prior_sigma_n"].is_null() ? std::string("-") : fmt(m["force_prior_sigma_n"].get<double>())) << " | "
-       << fmt(m["case_identification_accuracy"].get<double>()) << " | " << fmt(m["switch_latency_ms"].get<double>()) << " ms |\n";
+    md << "| " << m["setting"].get<std::string>() << " | x" << m["rate_noise_scale"].get<double>() << " | "
+       << fmt(m["case_identification_accuracy"].get<double>()) << " | " << fmt(m["switch_latency_ms"].get<double>()) << " ms | "
+       << fmt(m["force_rel_rms_error"].get<double>()) << " |\n";
   md << "\n";
   res.summary = j;
   res.report = md.str();

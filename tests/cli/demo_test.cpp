@@ -14,16 +14,16 @@ namespace {
 namespace fs = std::filesystem;
 
 // Bounds for the quick run (2 s bar, 1 s PneuNet records), 2-4x the values measured on this
-// machine (docs/demo.md, "What the test checks"): bar shape 0.023, force 0.095; moving contact
-// identification 0.87 (0.98 after half the landing), force 0.12; PneuNet shape 0.015, tip force
-// 0.072. A filter without its measurement update leaves the force at zero (error 1); a bank that
-// never leaves its initial case scores 0.5; without the score's force prior the bank identified
-// 0.70 of the quick record, and reads a load near the clamp with a many times larger force.
+// machine (docs/demo.md, "What the test checks"): bar shape 0.022, force 0.095; moving contact
+// identification 0.99 (per dwell 1.0 and 0.98), force 0.071; PneuNet shape 0.015, tip force
+// 0.072. A filter without its measurement update leaves the force at zero (error 1); an
+// estimator that never leaves its initial case scores 0.5, with 0 on the second dwell; the
+// static bank (the comparison) identifies 0.66 of the quick record.
 constexpr double kBarShapeBound = 0.08;
 constexpr double kBarForceBound = 0.25;
-constexpr double kMovingAccuracyBound = 0.75;
-constexpr double kMovingAfterLandingBound = 0.9;
-constexpr double kMovingForceBound = 0.5;
+constexpr double kMovingAccuracyBound = 0.9;
+constexpr double kMovingDwellBound = 0.8;
+constexpr double kMovingForceBound = 0.3;
 constexpr double kPneuNetShapeBound = 0.10;
 constexpr double kPneuNetForceBound = 0.3;
 
@@ -67,6 +67,8 @@ TEST(Demo, SummaryHasEveryStudyAndKey) {
   }
   EXPECT_TRUE(study("bar_moving_contact").contains("case_identification_accuracy"));
   EXPECT_TRUE(study("bar_moving_contact").contains("switch_latency_ms"));
+  EXPECT_TRUE(study("bar_moving_contact").contains("case_identification_accuracy_per_dwell"));
+  EXPECT_TRUE(study("bar_moving_contact").contains("static_bank_comparison"));
   EXPECT_EQ(d.summary.at("targets").size(), 5u);
 }
 
@@ -84,7 +86,8 @@ TEST(Demo, BarStaticEstimatorRecoversShapeAndForce) {
 TEST(Demo, MovingContactIsIdentified) {
   const nlohmann::json& s = study("bar_moving_contact");
   EXPECT_GT(s.at("case_identification_accuracy").get<double>(), kMovingAccuracyBound);
-  EXPECT_GT(s.at("case_identification_accuracy_after_landing").get<double>(), kMovingAfterLandingBound);
+  for (const auto& dwell : s.at("case_identification_accuracy_per_dwell"))  // a missed move leaves a dwell at ~0
+    EXPECT_GT(dwell.get<double>(), kMovingDwellBound);
   EXPECT_LT(s.at("force_rel_rms_error").at("total").get<double>(), kMovingForceBound);
   EXPECT_GE(s.at("contact_changes").get<int>(), 1);
 }
