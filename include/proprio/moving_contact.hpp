@@ -399,6 +399,9 @@ class MovingContactEstimator {
       const Const<i>& c = std::get<i>(consts_);
       tmp_z_<i>() = c.A1 * s.remnant;
       s.remnant = tmp_z_<i>();
+      // a decayed remnant is flushed to zero before it reaches subnormal numbers, whose arithmetic
+      // is many times slower (after about 40 min on the bar's slowest mode)
+      if (!(s.remnant.squaredNorm() > 1e-200)) s.remnant.setZero();
       y_rem_.noalias() += c.H.template leftCols<Const<i>::nz>() * s.remnant;
     });
     // 2. the challengers' own remnant (the active state at their spawn), in the active case's space
