@@ -442,7 +442,6 @@ class MovingContactEstimator {
           ch.alive = false;
           continue;
         }
-
         ch.lead += ll - ll_active_;
         ++ch.age;
         if (ch.lead < opt_.drop_lead) ch.alive = false;
