@@ -54,6 +54,7 @@
 #include <utility>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/kernels.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -125,12 +126,12 @@ struct MovingCase {
   using P = Mat<n, n>;
 
   Mat<n, n> F, Q;            // [[A1, Af], [0, I]], blkdiag(Q_z, C_f)
+  auto A1() const noexcept { return F.template topLeftCorner<nz, nz>(); }  // a remnant's transition
   Mat<ny, n> H;              // [[H U_1, 0, 0], [0, H U_1, D]]
   Mat<n, ny> G;              // H^T R^-1
   Mat<n, n> J;               // H^T R^-1 H
   Mat<ny, ny> Rinv;
   double logdet_R = 0.0;
-  Mat<nz, nz> A1;
   Mat<q, nd> ls_force;       // (Psi^T Rd^-1 Psi + I / s0^2)^-1 Psi^T Rd^-1: the force of y_d, prior N(0, s0^2 I)
   Mat<r, q> static_xi;       // Kr^-1 Brf
   Mat<no3, r> U1_out;
@@ -158,7 +159,6 @@ struct MovingCase {
     Q.setZero();
     Q.template topLeftCorner<nz, nz>() = noise.Qz();
     Q.template bottomRightCorner<q, q>() = noise.Cf();
-    A1 = M::A1();
     H.setZero();
     if constexpr (S::rates) H.template topLeftCorner<nd, r>() = HU1;
     H.template block<nd, r>(ny - nd, r) = HU1;
@@ -193,11 +193,7 @@ struct MovingCase {
     Eigen::LLT<P> llt_pm, llt_info;
   };
   bool step(X& x, P& p, const Vec<ny>& y1, double& ll, Workspace& ws) const noexcept {
-    ws.xm.noalias() = F * x;
-    ws.pp.noalias() = F * p;
-    ws.pm.noalias() = ws.pp * F.transpose();
-    ws.pm += Q;
-    ws.pm = 0.5 * (ws.pm + ws.pm.transpose());
+    predict_into(x, p, ws);
     ws.llt_pm.compute(ws.pm);
     if (ws.llt_pm.info() != Eigen::Success) return false;
     ws.info.setIdentity();
@@ -207,7 +203,7 @@ struct MovingCase {
     if (ws.llt_info.info() != Eigen::Success) return false;
     ws.pp.setIdentity();
     ws.llt_info.solveInPlace(ws.pp);  // P+
-    ws.pp = 0.5 * (ws.pp + ws.pp.transpose());
+    mirror_lower(ws.pp);
     // b = H^T R^-1 nu = G y1 - J x-;  nu^T R^-1 nu = y1^T R^-1 y1 - 2 x-^T G y1 + x-^T J x-
     ws.ry.noalias() = Rinv * y1;
     ws.b.noalias() = G * y1;
@@ -228,12 +224,17 @@ struct MovingCase {
   }
   /// Prediction only (a masked sample).
   void predict(X& x, P& p, Workspace& ws) const noexcept {
-    ws.xm.noalias() = F * x;
+    predict_into(x, p, ws);
     x = ws.xm;
+    p = ws.pm;
+  }
+  /// ws.xm = F x, ws.pm = F p F^T + Q (exactly symmetric); x and p are left as they are.
+  void predict_into(const X& x, const P& p, Workspace& ws) const noexcept {
+    ws.xm.noalias() = F * x;
     ws.pp.noalias() = F * p;
-    p.noalias() = ws.pp * F.transpose();
-    p += Q;
-    p = 0.5 * (p + p.transpose()).eval();
+    ws.pm.noalias() = ws.pp * F.transpose();
+    ws.pm += Q;
+    mirror_lower(ws.pm);
   }
 };
 
@@ -397,7 +398,7 @@ class MovingContactEstimator {
     for_each_case([&](auto I, auto& s) {
       constexpr std::size_t i = decltype(I)::value;
       const Const<i>& c = std::get<i>(consts_);
-      tmp_z_<i>() = c.A1 * s.remnant;
+      tmp_z_<i>().noalias() = c.A1() * s.remnant;
       s.remnant = tmp_z_<i>();
       // a decayed remnant is flushed to zero before it reaches subnormal numbers, whose arithmetic
       // is many times slower (after about 40 min on the bar's slowest mode)
@@ -413,7 +414,7 @@ class MovingContactEstimator {
         for (int k = 0; k < Slots; ++k) {
           if (!ch_[b][static_cast<std::size_t>(k)].alive) continue;
           auto z = spawned_[b][static_cast<std::size_t>(k)].template head<nz>();
-          tmp_z_<a>() = c.A1 * z;
+          tmp_z_<a>().noalias() = c.A1() * z;
           z = tmp_z_<a>();
           y_spawn_[b][static_cast<std::size_t>(k)].noalias() = c.H.template leftCols<nz>() * z;
         }
