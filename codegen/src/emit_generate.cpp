@@ -1,9 +1,6 @@
 // generate(): the numbers behind the generated headers (MATH.md §3–§8). Choices (output nodes,
 // default noise, default lambda) are documented in emit.hpp and docs/codegen.md.
-#include <Eigen/Cholesky>
 #include <Eigen/CholmodSupport>
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -11,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "dense_algebra.hpp"
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/strategies/steady_state_kalman.hpp"
@@ -145,13 +143,13 @@ void estimator_defaults(const GeneratedRobot& g, const FemModel& model, const Ge
     if (!(dmax > 0.0)) throw GenerateError("contact case '" + m.name + "': force component " + std::to_string(k) + " moves no node (K^-1 A_e column is zero)");
     c.force_scale(k) = dn.force_scale_fraction * g.length / dmax;
   }
-  const Eigen::LLT<Eigen::MatrixXd> kr(m.Kr);
-  if (kr.info() != Eigen::Success) throw GenerateError("contact case '" + m.name + "': Kr is not positive definite");
+  const dense_algebra::Cholesky kr(m.Kr);
+  if (!kr.ok()) throw GenerateError("contact case '" + m.name + "': Kr is not positive definite");
   const Eigen::MatrixXd S = kr.solve(m.Br_f) * c.force_scale.asDiagonal();  // static responses, r x q
   Eigen::VectorXd s = S.cwiseAbs().rowwise().maxCoeff();
   s = s.cwiseMax(1e-12 * s.maxCoeff());
-  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ev(m.Kr, m.Mr, Eigen::EigenvaluesOnly);
-  const double omega1 = std::sqrt(std::max(ev.eigenvalues()(0), 0.0));
+  const Eigen::VectorXd ev = dense_algebra::generalized_symmetric_eigen(m.Kr, m.Mr, false).values;
+  const double omega1 = std::sqrt(std::max(ev(0), 0.0));
   c.lowest_frequency_hz = omega1 / (2.0 * M_PI);
   c.Qz_diagonal.resize(2 * r);
   c.Qz_diagonal.head(r) = (dn.process_fraction * omega1 * s).array().square();
@@ -178,8 +176,8 @@ void estimator_defaults(const GeneratedRobot& g, const FemModel& model, const Ge
   }
   // Static gain (3.4): (U_1^T H^T R^-1 H U_1 + lambda Kr)^-1 U_1^T H^T R^-1 on the displacement rows.
   const Eigen::MatrixXd RiH = rd.cwiseInverse().asDiagonal() * c.HU1;
-  const Eigen::LLT<Eigen::MatrixXd> normal(c.HU1.transpose() * RiH + c.lambda * m.Kr);
-  if (normal.info() != Eigen::Success)
+  const dense_algebra::Cholesky normal(c.HU1.transpose() * RiH + c.lambda * m.Kr);
+  if (!normal.ok())
     throw GenerateError("contact case '" + m.name + "': the static least-squares normal matrix is singular (H U_1 rank " +
                         std::to_string(c.observability.hu1_rank) + " of r = " + std::to_string(r) + " with lambda = 0)");
   c.static_gain = normal.solve(RiH.transpose());
@@ -313,7 +311,7 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
     c.Phi = Kf.solve(Ae);
     if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD solve K^-1 A_e failed for case '" + c.model.name + "'");
     // (3.5): f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, as a least-squares solve (QR) for stability.
-    c.projection_gain = c.Phi.colPivHouseholderQr().solve(c.model.U1);
+    c.projection_gain = dense_algebra::least_squares_solve(c.Phi, c.model.U1);
     c.U1_out = output_rows(model, g.outputs, c.model.U1);
     c.Phi_out = output_rows(model, g.outputs, c.Phi);
     c.static_response = H * c.Phi;
@@ -340,8 +338,8 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   for (std::size_t i = 0; i < N; ++i) MU[i] = model.M * g.cases[i].model.U1;
   g.transfer.assign(N, std::vector<Eigen::MatrixXd>(N));
   for (std::size_t j = 0; j < N; ++j) {
-    const Eigen::LLT<Eigen::MatrixXd> mr(g.cases[j].model.Mr);
-    if (mr.info() != Eigen::Success) throw GenerateError("case '" + g.cases[j].model.name + "': Mr is not positive definite");
+    const dense_algebra::Cholesky mr(g.cases[j].model.Mr);
+    if (!mr.ok()) throw GenerateError("case '" + g.cases[j].model.name + "': Mr is not positive definite");
     for (std::size_t i = 0; i < N; ++i)
       g.transfer[j][i] = (i == j) ? Eigen::MatrixXd::Identity(g.cases[j].model.r, g.cases[j].model.r)
                                   : Eigen::MatrixXd(mr.solve(g.cases[j].model.U1.transpose() * MU[i]));

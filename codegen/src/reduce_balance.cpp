@@ -1,13 +1,11 @@
 // Position balancing (MATH.md §3) in an M-orthonormal basis, the exact modal gramian blocks,
 // the reduced model's matrices and the reduced PMI model (§4).
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 
+#include "dense_algebra.hpp"
 #include "reduce_detail.hpp"
 
 namespace proprio::codegen {
@@ -41,9 +39,9 @@ void modal_gramian_blocks(const Eigen::VectorXd& lambda, double alpha, double be
 Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& D) {
   // Eigen-decomposition rather than Cholesky: gramians are numerically semidefinite (their
   // eigenvalues decay to rounding level), and only the part above rounding carries information.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (D + D.transpose()));
-  if (eig.info() != Eigen::Success) throw ReductionError("reduce: eigen-decomposition of a gramian failed");
-  const Eigen::VectorXd& ev = eig.eigenvalues();
+  const dense_algebra::SymmetricEigen eig = dense_algebra::symmetric_eigen(0.5 * (D + D.transpose()));
+  if (!eig.ok) throw ReductionError("reduce: eigen-decomposition of a gramian failed");
+  const Eigen::VectorXd& ev = eig.values;
   const double top = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
   const double floor = top * static_cast<double>(D.rows()) * std::numeric_limits<double>::epsilon();
   int keep = 0;
@@ -52,20 +50,20 @@ Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& D) {
   Eigen::MatrixXd F(D.rows(), keep);
   int c = 0;
   for (Eigen::Index i = ev.size() - 1; i >= 0; --i)  // descending
-    if (ev(i) > floor) F.col(c++) = eig.eigenvectors().col(i) * std::sqrt(ev(i));
+    if (ev(i) > floor) F.col(c++) = eig.vectors.col(i) * std::sqrt(ev(i));
   return F;
 }
 
 namespace {
-Eigen::BDCSVD<Eigen::MatrixXd> cross_svd(const Eigen::MatrixXd& Ro, const Eigen::MatrixXd& Rc, bool vectors) {
+dense_algebra::Svd cross_svd(const Eigen::MatrixXd& Ro, const Eigen::MatrixXd& Rc, bool vectors) {
   // L^T S = Z Sigma Y^T (MATH.md §3) with S = Phi Rc, L = M Phi Ro and Phi^T M Phi = I.
-  return Eigen::BDCSVD<Eigen::MatrixXd>(Ro.transpose() * Rc, vectors ? Eigen::ComputeThinV : 0);
+  return dense_algebra::bdc_svd(Ro.transpose() * Rc, vectors ? Eigen::ComputeThinV : 0);
 }
 }  // namespace
 
 Eigen::VectorXd hankel_from_factors(const Eigen::MatrixXd& Rc, const Eigen::MatrixXd& Ro) {
   if (Rc.cols() == 0 || Ro.cols() == 0) return Eigen::VectorXd();
-  return cross_svd(Ro, Rc, false).singularValues();
+  return cross_svd(Ro, Rc, false).values;
 }
 
 SubspaceBalance balance_in_subspace(const Eigen::MatrixXd& Kv, const Eigen::MatrixXd& Bv,
@@ -74,17 +72,17 @@ SubspaceBalance balance_in_subspace(const Eigen::MatrixXd& Kv, const Eigen::Matr
   SubspaceBalance out;
   // Already modal (the dense route passes diag(lambda)): Psi = I, no O(k^3) eigen-decomposition.
   const bool modal = Kv.isDiagonal(0.0);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+  dense_algebra::SymmetricEigen eig;
   if (modal) {
     out.omega2 = Kv.diagonal();
   } else {
-    eig.compute(0.5 * (Kv + Kv.transpose()));
-    if (eig.info() != Eigen::Success) throw ReductionError("reduce: eigen-decomposition of the projected K failed");
-    out.omega2 = eig.eigenvalues();
+    eig = dense_algebra::symmetric_eigen(0.5 * (Kv + Kv.transpose()));
+    if (!eig.ok) throw ReductionError("reduce: eigen-decomposition of the projected K failed");
+    out.omega2 = eig.values;
   }
   if (k > 0 && out.omega2.minCoeff() <= 0.0)
     throw ReductionError("reduce: K is not positive definite on the reduction basis (is the model clamped?)");
-  const Eigen::MatrixXd Psi = modal ? Eigen::MatrixXd::Identity(k, k) : eig.eigenvectors();
+  const Eigen::MatrixXd Psi = modal ? Eigen::MatrixXd::Identity(k, k) : eig.vectors;
   const Eigen::MatrixXd Bm = modal ? Bv : Eigen::MatrixXd(Psi.transpose() * Bv);
   const Eigen::MatrixXd G = Bm * Bm.transpose();
   const Eigen::MatrixXd H = modal ? Gout : Eigen::MatrixXd(Psi.transpose() * Gout * Psi);
@@ -95,12 +93,12 @@ SubspaceBalance balance_in_subspace(const Eigen::MatrixXd& Kv, const Eigen::Matr
   if (Rc.cols() == 0) throw ReductionError("reduce: the inputs do not excite the model (B_u = 0?)");
   if (Ro.cols() == 0) throw ReductionError("reduce: the outputs see nothing (C_o = 0?)");
   const auto svd = cross_svd(Ro, Rc, ncols > 0);
-  out.sigma = svd.singularValues();
+  out.sigma = svd.values;
   const int cols = std::min<int>(ncols, static_cast<int>(out.sigma.size()));
   if (cols > 0) {
     // U = S Y Sigma^{-1/2} with S = V Psi Rc: T = Psi Rc Y_1 Sigma_1^{-1/2}.
     Eigen::VectorXd inv_sqrt = out.sigma.head(cols).cwiseSqrt().cwiseInverse();
-    out.T = Rc * (svd.matrixV().leftCols(cols) * inv_sqrt.asDiagonal());
+    out.T = Rc * (svd.V.leftCols(cols) * inv_sqrt.asDiagonal());
     if (!modal) out.T = (Psi * out.T).eval();
   } else {
     out.T.resize(k, 0);
@@ -132,8 +130,7 @@ int static_output_rank(const StructuralModel& model, const Eigen::MatrixXd& stat
   Eigen::MatrixXd Y = apply_output(model, static_response);
   for (Eigen::Index j = 0; j < Y.cols(); ++j)
     if (Y.col(j).norm() > 0.0) Y.col(j).normalize();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Y);
-  const Eigen::VectorXd s = svd.singularValues();
+  const Eigen::VectorXd s = dense_algebra::jacobi_svd(Y).values;
   if (s.size() == 0 || s(0) == 0.0) return 0;
   int rank = 0;
   for (Eigen::Index i = 0; i < s.size(); ++i)
@@ -220,9 +217,9 @@ void finish_reduced_model(const StructuralModel& model, const CaseInputs& inputs
   out.Br_p = Br.rightCols(inputs.pressure_inputs());
 
   // The reduced model's own position Hankel values, in an Mr-orthonormal basis Lr^{-T}.
-  Eigen::LLT<Eigen::MatrixXd> llt(out.Mr);
-  if (llt.info() != Eigen::Success) throw ReductionError("reduce: reduced mass matrix is not positive definite");
-  const Eigen::MatrixXd Linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(r, r));
+  const dense_algebra::Cholesky llt(out.Mr);
+  if (!llt.ok()) throw ReductionError("reduce: reduced mass matrix is not positive definite");
+  const Eigen::MatrixXd Linv = llt.solve_lower(Eigen::MatrixXd::Identity(r, r));
   const Eigen::MatrixXd Kv = Linv * out.Kr * Linv.transpose();
   const Eigen::MatrixXd Bv = Linv * (Br * weights.asDiagonal());
   const Eigen::MatrixXd CU = apply_output(model, out.U1);
@@ -242,8 +239,8 @@ ReducedDiscreteModel discretize(const ReducedModel& model, double dt) {
   // MATH.md §4: R1 = Mr/T + Cr/2 + Kr T/4, R2 = -Mr/T + Cr/2 + Kr T/4.
   const Eigen::MatrixXd R1 = model.Mr / dt + model.Cr / 2.0 + model.Kr * (dt / 4.0);
   const Eigen::MatrixXd R2 = -model.Mr / dt + model.Cr / 2.0 + model.Kr * (dt / 4.0);
-  const Eigen::LLT<Eigen::MatrixXd> R1f(R1);
-  if (R1f.info() != Eigen::Success) throw ReductionError("discretize: R1 is not positive definite");
+  const dense_algebra::Cholesky R1f(R1);
+  if (!R1f.ok()) throw ReductionError("discretize: R1 is not positive definite");
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(r, r);
   const Eigen::MatrixXd R1R2 = R1f.solve(R2);
   const Eigen::MatrixXd R1K = R1f.solve(model.Kr);
@@ -268,9 +265,9 @@ double energy_gain(const ReducedModel& model, const ReducedDiscreteModel& discre
   G.topLeftCorner(r, r) = model.Mr;
   G.bottomRightCorner(r, r) = model.Kr;
   const Eigen::MatrixXd AGA = discrete.A1.transpose() * G * discrete.A1;
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (AGA + AGA.transpose()), G);
-  if (eig.info() != Eigen::Success) throw ReductionError("passivity: G = blkdiag(Mr, Kr) is not positive definite");
-  return eig.eigenvalues().maxCoeff();
+  const dense_algebra::SymmetricEigen eig = dense_algebra::generalized_symmetric_eigen(0.5 * (AGA + AGA.transpose()), G);
+  if (!eig.ok) throw ReductionError("passivity: G = blkdiag(Mr, Kr) is not positive definite");
+  return eig.values.maxCoeff();
 }
 
 bool is_passive(const ReducedModel& model, const ReducedDiscreteModel& discrete, double tolerance) {

@@ -1,8 +1,8 @@
 // Exact gramians: the dense route's modal form and the Bartels–Stewart reference (MATH.md §3).
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <complex>
 
+#include "dense_algebra.hpp"
 #include "reduce_detail.hpp"
 
 namespace proprio::codegen {
@@ -45,8 +45,8 @@ PositionGramians lyapunov_position_gramians(const StructuralModel& model, const 
   const Eigen::Index n = model.n();
   const Eigen::MatrixXd Md = Eigen::MatrixXd(model.M);
   const Eigen::MatrixXd Kd = Eigen::MatrixXd(model.K);
-  const Eigen::LLT<Eigen::MatrixXd> Mf(Md);
-  if (Mf.info() != Eigen::Success) throw ReductionError("lyapunov gramians: M is not positive definite");
+  const dense_algebra::Cholesky Mf(Md);
+  if (!Mf.ok()) throw ReductionError("lyapunov gramians: M is not positive definite");
   // Standard form of E z' = A z + B u, z = [v; x]: the gramian P is the same; the standard-form
   // Q~ = E^T Q E has the same position block because E's position block is I (MATH.md §3).
   Eigen::MatrixXd As = Eigen::MatrixXd::Zero(2 * n, 2 * n);
@@ -69,13 +69,13 @@ PositionGramians lyapunov_position_gramians(const StructuralModel& model, const 
 
 PositionGramians modal_position_gramians(const StructuralModel& model, const Eigen::MatrixXd& B_u) {
   const Eigen::MatrixXd Md = Eigen::MatrixXd(model.M);
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(model.K), Md);
-  if (eig.info() != Eigen::Success) throw ReductionError("modal gramians: generalized eigenproblem (K, M) failed");
-  const Eigen::MatrixXd& Phi = eig.eigenvectors();  // M-orthonormal
+  const dense_algebra::SymmetricEigen eig = dense_algebra::generalized_symmetric_eigen(Eigen::MatrixXd(model.K), Md);
+  if (!eig.ok) throw ReductionError("modal gramians: generalized eigenproblem (K, M) failed");
+  const Eigen::MatrixXd& Phi = eig.vectors;  // M-orthonormal
   const Eigen::MatrixXd Bm = Phi.transpose() * B_u;
   const Eigen::MatrixXd CPhi = reduce_detail::apply_output(model, Phi);
   Eigen::MatrixXd Dc, Do;
-  modal_gramian_blocks(eig.eigenvalues(), model.alpha, model.beta, Bm * Bm.transpose(), CPhi.transpose() * CPhi, Dc,
+  modal_gramian_blocks(eig.values, model.alpha, model.beta, Bm * Bm.transpose(), CPhi.transpose() * CPhi, Dc,
                        Do);
   PositionGramians g;
   // x = Phi eta: W_c = Phi Dc Phi^T; the observability gramian transforms with Phi^{-1} = Phi^T M.

@@ -5,8 +5,6 @@
 //          cases together (the modes are the robot's, computed once, only the new ones per step)
 //          until each case's retained Hankel values converge.
 // Both share one ReductionWorkspace (factor of K, modes, output Gram) with the error evaluation.
-#include <Eigen/CholmodSupport>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +14,7 @@
 #include <string>
 
 #include "proprio/codegen/modes.hpp"
+#include "dense_algebra.hpp"
 #include "reduce_detail.hpp"
 
 namespace proprio::codegen {
@@ -109,8 +108,8 @@ Eigen::MatrixXd orthonormalize_against(const SparseMatrix& M, const Eigen::Ref<c
     if (Phi.cols() > 0) X -= Phi * (Phi.transpose() * (M * X));
     const Eigen::MatrixXd MX = M * X;
     const Eigen::MatrixXd G = X.transpose() * MX;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (G + G.transpose()));
-    const Eigen::VectorXd& ev = eig.eigenvalues();
+    const dense_algebra::SymmetricEigen eig = dense_algebra::symmetric_eigen(0.5 * (G + G.transpose()));
+    const Eigen::VectorXd& ev = eig.values;
     // Directions whose part outside span(Phi) is below 1e-10 of the static vectors' size are
     // already represented by the modes; keeping them would only add rounding noise.
     const double floor = std::max(1e-20 * scale0 * scale0, 1e-28);
@@ -120,7 +119,7 @@ Eigen::MatrixXd orthonormalize_against(const SparseMatrix& M, const Eigen::Ref<c
     Eigen::MatrixXd W(G.rows(), keep);
     int c = 0;
     for (Eigen::Index i = ev.size() - 1; i >= 0; --i)
-      if (ev(i) > floor) W.col(c++) = eig.eigenvectors().col(i) / std::sqrt(ev(i));
+      if (ev(i) > floor) W.col(c++) = eig.vectors.col(i) / std::sqrt(ev(i));
     X = X * W;
   }
   return X;
@@ -267,10 +266,11 @@ std::vector<ReducedModel> reduce_cases(const StructuralModel& model, const std::
     if (!ws.complete) {
       report(progress, "dense eigendecomposition (n = " + std::to_string(n) + ")", 0.0);
       PhaseTimer timer(ws, "modes (dense eigendecomposition)");
-      Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(model.K), Eigen::MatrixXd(model.M));
-      if (eig.info() != Eigen::Success) throw ReductionError("reduce (dense): generalized eigenproblem (K, M) failed");
-      ws.dense.eigenvalues = eig.eigenvalues();
-      ws.dense.shapes = eig.eigenvectors();
+      dense_algebra::SymmetricEigen eig =
+          dense_algebra::generalized_symmetric_eigen(Eigen::MatrixXd(model.K), Eigen::MatrixXd(model.M));
+      if (!eig.ok) throw ReductionError("reduce (dense): generalized eigenproblem (K, M) failed");
+      ws.dense.eigenvalues = std::move(eig.values);
+      ws.dense.shapes = std::move(eig.vectors);
       ws.complete = true;
       ws.gram_size = -1;
     }

@@ -1,7 +1,6 @@
 #include "proprio/codegen/sensors.hpp"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -9,8 +8,9 @@
 #include <limits>
 #include <sstream>
 
-#include "proprio/codegen/error.hpp"
+#include "dense_algebra.hpp"
 #include "geometry_detail.hpp"
+#include "proprio/codegen/error.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -42,8 +42,7 @@ struct Score {
 };
 
 Score score(const Eigen::MatrixXd& W) {
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(W, Eigen::EigenvaluesOnly);
-  const Eigen::VectorXd ev = es.eigenvalues().cwiseMax(0.0);
+  const Eigen::VectorXd ev = dense_algebra::symmetric_eigen(W, false).values.cwiseMax(0.0);
   const double eps = 1e-12 * std::max(W.trace(), 1e-300);
   return {ev(0), (ev.array() + eps).log().sum()};
 }
@@ -187,7 +186,7 @@ ObservabilityReport analyze_observability(const Eigen::MatrixXd& hu1, const Eige
   ObservabilityReport rep;
   rep.r = static_cast<int>(r);
   rep.q = static_cast<int>(q);
-  rep.hu1_singular_values = Eigen::JacobiSVD<Eigen::MatrixXd>(hu1).singularValues();
+  rep.hu1_singular_values = dense_algebra::jacobi_svd(hu1).values;
   rep.hu1_rank = numerical_rank(rep.hu1_singular_values, relative_tolerance);
 
   // Augmented pair (MATH.md §4): F = [[A1, Af], [0, I]], Hx = [[HU1, 0, 0], [0, HU1, 0]].
@@ -210,13 +209,13 @@ ObservabilityReport analyze_observability(const Eigen::MatrixXd& hu1, const Eige
     O.middleRows(k * rows, rows) = HF;
     HF = HF * F;
   }
-  rep.augmented_rank = numerical_rank(Eigen::JacobiSVD<Eigen::MatrixXd>(O).singularValues(), relative_tolerance);
+  rep.augmented_rank = numerical_rank(dense_algebra::jacobi_svd(O).values, relative_tolerance);
 
   // Force directions in the null space of Af never reach the reduced state (MATH.md §7).
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Af, Eigen::ComputeFullV);
-  const int fr = numerical_rank(svd.singularValues(), relative_tolerance);
-  rep.observable_force_basis = svd.matrixV().leftCols(fr);
-  rep.unobservable_force_directions = svd.matrixV().rightCols(q - fr);
+  const dense_algebra::Svd svd = dense_algebra::jacobi_svd(Af, Eigen::ComputeFullV);
+  const int fr = numerical_rank(svd.values, relative_tolerance);
+  rep.observable_force_basis = svd.V.leftCols(fr);
+  rep.unobservable_force_directions = svd.V.rightCols(q - fr);
   // Deterministic signs: largest-magnitude entry positive.
   for (Eigen::MatrixXd* B : {&rep.observable_force_basis, &rep.unobservable_force_directions})
     for (Eigen::Index j = 0; j < B->cols(); ++j) {
@@ -230,7 +229,7 @@ ObservabilityReport analyze_observability(const Eigen::MatrixXd& hu1, const Eige
 Eigen::MatrixXd observability_gramian(const Eigen::MatrixXd& A1, const Eigen::MatrixXd& hu1, bool with_rates) {
   const Eigen::Index r = hu1.cols();
   if (A1.rows() != 2 * r || A1.cols() != 2 * r) throw Error("observability gramian: A1 must be 2r x 2r");
-  const double rho = Eigen::EigenSolver<Eigen::MatrixXd>(A1, false).eigenvalues().cwiseAbs().maxCoeff();
+  const double rho = dense_algebra::spectral_radius(A1);
   if (!(rho < 1.0))
     throw Error("observability gramian: A1 is not Schur stable (spectral radius " + std::to_string(rho) +
                 "); the model needs damping");
