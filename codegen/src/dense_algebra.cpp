@@ -49,6 +49,17 @@ double spectral_radius(const Eigen::MatrixXd& A) {
   return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().cwiseAbs().maxCoeff();
 }
 
+ComplexSchurForm complex_schur(const Eigen::MatrixXd& A) {
+  const Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
+  ComplexSchurForm out;
+  out.ok = schur.info() == Eigen::Success;
+  if (out.ok) {
+    out.T = schur.matrixT();
+    out.U = schur.matrixU();
+  }
+  return out;
+}
+
 Eigen::MatrixXd least_squares_solve(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   return A.colPivHouseholderQr().solve(B);
 }

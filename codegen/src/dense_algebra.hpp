@@ -37,6 +37,14 @@ Svd bdc_svd(const Eigen::MatrixXd& A, unsigned int options = 0);
 /// max |lambda_i| over the eigenvalues of the square A (Eigen::EigenSolver without vectors).
 double spectral_radius(const Eigen::MatrixXd& A);
 
+/// Complex Schur form A = U T U^* (T upper triangular, U unitary) of the real square A
+/// (Eigen::ComplexSchur<Eigen::MatrixXd>).
+struct ComplexSchurForm {
+  Eigen::MatrixXcd T, U;
+  bool ok = false;  ///< the solver's info() == Eigen::Success
+};
+ComplexSchurForm complex_schur(const Eigen::MatrixXd& A);
+
 /// Least-squares solution of A X = B by Eigen::ColPivHouseholderQR<Eigen::MatrixXd>.
 Eigen::MatrixXd least_squares_solve(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B);
 

@@ -1,5 +1,4 @@
 // Exact gramians: the dense route's modal form and the Bartels–Stewart reference (MATH.md §3).
-#include <Eigen/Eigenvalues>
 #include <complex>
 
 #include "dense_algebra.hpp"
@@ -18,10 +17,10 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   if (A.cols() != N || Q.rows() != N || Q.cols() != N)
     throw ReductionError("solve_lyapunov: A and Q must be square and of the same size");
   using C = std::complex<double>;
-  Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
-  if (schur.info() != Eigen::Success) throw ReductionError("solve_lyapunov: Schur decomposition failed");
-  const Eigen::MatrixXcd& T = schur.matrixT();
-  const Eigen::MatrixXcd& U = schur.matrixU();
+  const dense_algebra::ComplexSchurForm schur = dense_algebra::complex_schur(A);
+  if (!schur.ok) throw ReductionError("solve_lyapunov: Schur decomposition failed");
+  const Eigen::MatrixXcd& T = schur.T;
+  const Eigen::MatrixXcd& U = schur.U;
   for (Eigen::Index i = 0; i < N; ++i)
     if (!(T(i, i).real() < 0.0)) throw ReductionError("solve_lyapunov: A is not stable (Hurwitz)");
   const Eigen::MatrixXcd F = U.adjoint() * Q.cast<C>() * U;
