@@ -1,6 +1,7 @@
 #include "proprio/codegen/sensors.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
