@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.hpp"
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/robot.hpp"
 
@@ -23,18 +24,6 @@ void add_place_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 
-/// Robot file -> mesh -> clamped FEM model, with progress on stderr.
-codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out = nullptr);
-
-/// "x,y,z" -> vector; throws codegen::Error naming `what` on a malformed value.
-Eigen::Vector3d parse_vec3(const std::string& text, const std::string& what);
-/// "NAME=value" -> (NAME, value); throws codegen::Error naming `what`.
-std::pair<std::string, std::string> split_assignment(const std::string& text, const std::string& what);
-
-nlohmann::json to_json(const Eigen::VectorXd& v);
-nlohmann::json to_json(const Eigen::Vector3d& v);
-
-/// One line of progress on stderr (only when stderr is a terminal).
-void progress(const std::string& message);
+// load_model, parse_vec3, split_assignment, to_json, progress: cli_common.hpp.
 
 }  // namespace proprio::cli

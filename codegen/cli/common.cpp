@@ -4,7 +4,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "cli.hpp"
+#include <nlohmann/json.hpp>
+
+#include "cli_common.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/mesh.hpp"
 

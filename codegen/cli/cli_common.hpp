@@ -1,0 +1,28 @@
+#pragma once
+// The helpers the sub-commands share (common.cpp), declared without CLI11 so that common.cpp
+// compiles without it; cli.hpp includes this header.
+#include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <utility>
+
+#include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/robot.hpp"
+
+namespace proprio::cli {
+
+/// Robot file -> mesh -> clamped FEM model, with progress on stderr.
+codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out = nullptr);
+
+/// "x,y,z" -> vector; throws codegen::Error naming `what` on a malformed value.
+Eigen::Vector3d parse_vec3(const std::string& text, const std::string& what);
+/// "NAME=value" -> (NAME, value); throws codegen::Error naming `what`.
+std::pair<std::string, std::string> split_assignment(const std::string& text, const std::string& what);
+
+nlohmann::json to_json(const Eigen::VectorXd& v);
+nlohmann::json to_json(const Eigen::Vector3d& v);
+
+/// One line of progress on stderr (only when stderr is a terminal).
+void progress(const std::string& message);
+
+}  // namespace proprio::cli
