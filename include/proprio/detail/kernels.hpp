@@ -21,10 +21,6 @@ namespace proprio::detail {
 #define PROPRIO_LAMBDA_INLINE
 #endif
 
-/// True when both sizes of the expression are known at compile time.
-template <class D>
-inline constexpr bool fixed_size_v = D::RowsAtCompileTime != Eigen::Dynamic && D::ColsAtCompileTime != Eigen::Dynamic;
-
 /// How product_into() combines a * b with its destination.
 enum class Accumulate { assign, add, subtract };
 
@@ -32,11 +28,17 @@ enum class Accumulate { assign, add, subtract };
 /// fixed-size vector with the largest packet whose size divides its length, so a 15-vector runs
 /// in 2-double (SSE) packets even with AVX-512 (7 packets and a scalar per operation); split as
 /// 8 + 4 + 2 + 1 it takes one AVX-512, one AVX and one SSE packet and a scalar. With SSE2 only
-/// the operation count is unchanged.
+/// the operation count is unchanged. Columns are read and written through a pointer to their
+/// first entry (a column stored contiguously), as maps of the segments' own types: whatever
+/// matrix or block the column belongs to, the expressions are the same few types per length.
 template <int Rows>
 struct SplitColumn {
   static constexpr int H = Rows - Rows % 8, R4 = (Rows % 8) >= 4 ? 4 : 0, R2 = (Rows % 4) >= 2 ? 2 : 0, R1 = Rows % 2;
   static constexpr int O4 = H, O2 = H + R4, O1 = H + R4 + R2;
+  template <int N>
+  using In = Eigen::Map<const Eigen::Matrix<double, N, 1>>;
+  template <int N>
+  using Out = Eigen::Map<Eigen::Matrix<double, N, 1>>;
   Eigen::Matrix<double, H, 1> h;
   Eigen::Matrix<double, R4, 1> q4;
   Eigen::Matrix<double, R2, 1> q2;
@@ -48,36 +50,32 @@ struct SplitColumn {
     if constexpr (R2 > 0) q2.setZero();
     if constexpr (R1 > 0) q1.setZero();
   }
-  template <class C>
-  EIGEN_ALWAYS_INLINE void load(const C& c) noexcept {
-    if constexpr (H > 0) h = c.template segment<H>(0);
-    if constexpr (R4 > 0) q4 = c.template segment<R4>(O4);
-    if constexpr (R2 > 0) q2 = c.template segment<R2>(O2);
-    if constexpr (R1 > 0) q1 = c.template segment<R1>(O1);
+  EIGEN_ALWAYS_INLINE void load(const double* c) noexcept {
+    if constexpr (H > 0) h = In<H>(c);
+    if constexpr (R4 > 0) q4 = In<R4>(c + O4);
+    if constexpr (R2 > 0) q2 = In<R2>(c + O2);
+    if constexpr (R1 > 0) q1 = In<R1>(c + O1);
   }
   /// c = this * s (s = 1: a plain store)
-  template <class C>
-  EIGEN_ALWAYS_INLINE void store(C&& c, double s = 1.0) const noexcept {
-    if constexpr (H > 0) c.template segment<H>(0) = h * s;
-    if constexpr (R4 > 0) c.template segment<R4>(O4) = q4 * s;
-    if constexpr (R2 > 0) c.template segment<R2>(O2) = q2 * s;
-    if constexpr (R1 > 0) c.template segment<R1>(O1) = q1 * s;
+  EIGEN_ALWAYS_INLINE void store(double* c, double s = 1.0) const noexcept {
+    if constexpr (H > 0) Out<H>{c} = h * s;
+    if constexpr (R4 > 0) Out<R4>{c + O4} = q4 * s;
+    if constexpr (R2 > 0) Out<R2>{c + O2} = q2 * s;
+    if constexpr (R1 > 0) Out<R1>{c + O1} = q1 * s;
   }
   /// this = s * c
-  template <class C>
-  EIGEN_ALWAYS_INLINE void set(const C& c, double s) noexcept {
-    if constexpr (H > 0) h = c.template segment<H>(0) * s;
-    if constexpr (R4 > 0) q4 = c.template segment<R4>(O4) * s;
-    if constexpr (R2 > 0) q2 = c.template segment<R2>(O2) * s;
-    if constexpr (R1 > 0) q1 = c.template segment<R1>(O1) * s;
+  EIGEN_ALWAYS_INLINE void set(const double* c, double s) noexcept {
+    if constexpr (H > 0) h = In<H>(c) * s;
+    if constexpr (R4 > 0) q4 = In<R4>(c + O4) * s;
+    if constexpr (R2 > 0) q2 = In<R2>(c + O2) * s;
+    if constexpr (R1 > 0) q1 = In<R1>(c + O1) * s;
   }
   /// this += s * c
-  template <class C>
-  EIGEN_ALWAYS_INLINE void add(const C& c, double s) noexcept {
-    if constexpr (H > 0) h += c.template segment<H>(0) * s;
-    if constexpr (R4 > 0) q4 += c.template segment<R4>(O4) * s;
-    if constexpr (R2 > 0) q2 += c.template segment<R2>(O2) * s;
-    if constexpr (R1 > 0) q1 += c.template segment<R1>(O1) * s;
+  EIGEN_ALWAYS_INLINE void add(const double* c, double s) noexcept {
+    if constexpr (H > 0) h += In<H>(c) * s;
+    if constexpr (R4 > 0) q4 += In<R4>(c + O4) * s;
+    if constexpr (R2 > 0) q2 += In<R2>(c + O2) * s;
+    if constexpr (R1 > 0) q1 += In<R1>(c + O1) * s;
   }
   /// this += o
   EIGEN_ALWAYS_INLINE void add(const SplitColumn& o) noexcept {
@@ -94,6 +92,17 @@ struct SplitColumn {
   }
 };
 
+/// Column j of a matrix stored by columns (a plain matrix, a block of one, a view): its first
+/// entry, the others follow it.
+template <class D>
+EIGEN_ALWAYS_INLINE double* column_data(D& m, Eigen::Index j) noexcept {
+  return &m.coeffRef(0, j);
+}
+template <class D>
+EIGEN_ALWAYS_INLINE const double* column_data(const D& m, Eigen::Index j) noexcept {
+  return &m.coeffRef(0, j);
+}
+
 /// Columns of dst that product_into() accumulates together at fixed sizes: enough independent
 /// multiply-add chains to hide their latency (each column is rows / packet-size vector chains)
 /// while all accumulators stay in vector registers (SSE2, 16 registers: 1 column of 15 doubles;
@@ -105,22 +114,6 @@ constexpr int product_block_columns() {
   constexpr int per_column = (Rows + packet - 1) / packet;
   constexpr int fit = (regs / 2) / (per_column > 0 ? per_column : 1);
   return fit < 1 ? 1 : (fit > 4 ? 4 : fit);
-}
-
-/// Columns j0 .. j0 + NB - 1 of dst (Mode) a * b: each column of a is loaded once for the NB
-/// accumulators (product_into()).
-template <int NB, Accumulate Mode, class DD, class DA, class DB>
-EIGEN_ALWAYS_INLINE void product_columns(Eigen::MatrixBase<DD>& dst, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b,
-                     Eigen::Index j0) noexcept {
-  SplitColumn<DA::RowsAtCompileTime> acc[NB];
-  for (int c = 0; c < NB; ++c) {
-    if constexpr (Mode == Accumulate::assign) acc[c].zero();
-    else acc[c].load(dst.col(j0 + c));
-  }
-  for (Eigen::Index k = 0; k < a.cols(); ++k) {
-    for (int c = 0; c < NB; ++c) acc[c].add(a.col(k), Mode == Accumulate::subtract ? -b(k, j0 + c) : b(k, j0 + c));
-  }
-  for (int c = 0; c < NB; ++c) acc[c].store(dst.col(j0 + c));
 }
 
 /// Independent partial sums over k that product_into() keeps for a matrix-vector product with
@@ -170,15 +163,79 @@ EIGEN_ALWAYS_INLINE void reduce_partials(T* p, int nk) noexcept {
   }
 }
 
-/// The terms of a matrix-vector product as a visitor: terms(k, f) calls f(column k, coefficient
-/// k) for k < n. One product (a, b) or two stacked (a1 b1 + a2 b2, product_pair_into()).
-template <class DA, class DB>
+/// The views every product kernel takes: one type per shape, whatever expression (a member, a
+/// block of one, a transposed block) the call site passes, so that the kernels are instantiated
+/// once per shape and Mode, not once per call site's expression type. `ColumnsView`: stored by
+/// columns (unit row stride, any column stride), the left factor and the destination;
+/// `StridedView`: any row and column strides (a transposed block), the right factor, which is
+/// read one coefficient at a time.
+template <int R, int C>
+using ColumnsView = Eigen::Map<Eigen::Matrix<double, R, C>, 0, Eigen::OuterStride<>>;
+template <int R, int C>
+using ConstColumnsView = Eigen::Map<const Eigen::Matrix<double, R, C>, 0, Eigen::OuterStride<>>;
+template <int R, int C>
+using StridedView = Eigen::Map<const Eigen::Matrix<double, R, C>, 0, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>>;
+
+/// The column stride of a column-major (or single-column) expression with direct access.
+template <class D>
+EIGEN_ALWAYS_INLINE Eigen::Index column_stride(const D& x) noexcept {
+  static_assert(!(D::Flags & Eigen::RowMajorBit) || D::ColsAtCompileTime == 1 || D::RowsAtCompileTime == 1,
+                "proprio kernels: the left factor and the destination must be stored by columns");
+  return D::ColsAtCompileTime == 1 ? x.rows() : x.colStride();
+}
+template <class D>
+EIGEN_ALWAYS_INLINE ColumnsView<D::RowsAtCompileTime, D::ColsAtCompileTime> columns_view(D& x) noexcept {
+  return {x.data(), x.rows(), x.cols(), Eigen::OuterStride<>(column_stride(x))};
+}
+template <class D>
+EIGEN_ALWAYS_INLINE ConstColumnsView<D::RowsAtCompileTime, D::ColsAtCompileTime> const_columns_view(const D& x) noexcept {
+  return {x.data(), x.rows(), x.cols(), Eigen::OuterStride<>(column_stride(x))};
+}
+template <class D>
+EIGEN_ALWAYS_INLINE StridedView<D::RowsAtCompileTime, D::ColsAtCompileTime> strided_view(const D& x) noexcept {
+  return {x.data(), x.rows(), x.cols(), Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(x.colStride(), x.rowStride())};
+}
+
+/// A right factor as the argument of a view: the expression itself when it has direct access
+/// (a matrix, block, map, Ref, their transposes), else its value at a fixed size, on the stack
+/// (an expression like Vec<2>::Zero() passed to a step).
+template <class D>
+EIGEN_ALWAYS_INLINE decltype(auto) direct_access(const D& x) noexcept {
+  if constexpr (bool(Eigen::internal::traits<D>::Flags & Eigen::DirectAccessBit)) {
+    return (x);
+  } else {
+    static_assert(D::RowsAtCompileTime != Eigen::Dynamic && D::ColsAtCompileTime != Eigen::Dynamic,
+                  "proprio kernels: a right factor of dynamic size must be a matrix, a block, a map or a Ref (no temporary on the heap)");
+    return typename D::PlainObject(x);
+  }
+}
+
+/// Columns j0 .. j0 + NB - 1 of dst (Mode) a * b: each column of a is loaded once for the NB
+/// accumulators (product_kernel()).
+template <int NB, Accumulate Mode, int R, int K, int C>
+EIGEN_ALWAYS_INLINE void product_columns(ColumnsView<R, C>& dst, const ConstColumnsView<R, K>& a, const StridedView<K, C>& b,
+                                         Eigen::Index j0) noexcept {
+  SplitColumn<R> acc[NB];
+  for (int c = 0; c < NB; ++c) {
+    if constexpr (Mode == Accumulate::assign) acc[c].zero();
+    else acc[c].load(column_data(dst, j0 + c));
+  }
+  for (Eigen::Index k = 0; k < a.cols(); ++k) {
+    const double* ak = column_data(a, k);
+    for (int c = 0; c < NB; ++c) acc[c].add(ak, Mode == Accumulate::subtract ? -b(k, j0 + c) : b(k, j0 + c));
+  }
+  for (int c = 0; c < NB; ++c) acc[c].store(column_data(dst, j0 + c));
+}
+
+/// The terms of a matrix-vector product as a visitor: terms(k, f) calls f(column k's first
+/// entry, coefficient k) for k < n. One product (a, b) or two stacked (a1 b1 + a2 b2, product_pair_into()).
+template <int R, int K>
 struct ProductTerms {
-  const DA& a;
-  const DB& b;
+  ConstColumnsView<R, K> a;
+  StridedView<K, 1> b;
   Eigen::Index cols() const noexcept { return a.cols(); }
   template <class F>
-  EIGEN_ALWAYS_INLINE void operator()(Eigen::Index k, F&& f) const noexcept { f(a.col(k), b(k, 0)); }
+  EIGEN_ALWAYS_INLINE void operator()(Eigen::Index k, F&& f) const noexcept { f(column_data(a, k), b(k, 0)); }
 };
 template <class T1, class T2>
 struct PairTerms {
@@ -195,55 +252,82 @@ struct PairTerms {
 
 /// Rows i0 .. i0 + len - 1 (len <= 8) of dst (Mode) sum_k terms(k), in the partial sums of
 /// matvec_fixed() (the dynamic-size path; rows: the product's row count, which sets the split).
-template <Accumulate Mode, class Chunk, class DD, class Terms>
-void matvec_chunk(Eigen::MatrixBase<DD>& dst, Eigen::Index rows, const Terms& terms, Eigen::Index i0,
+template <Accumulate Mode, class Chunk, int R, class Terms>
+void matvec_chunk(ColumnsView<R, 1>& dst, Eigen::Index rows, const Terms& terms, Eigen::Index i0,
                   Eigen::Index len) noexcept {
-  constexpr int L = Chunk::RowsAtCompileTime;
   const int nk = product_split_k(rows);
   const Eigen::Index n = terms.cols();
   const int used = static_cast<int>(std::min<Eigen::Index>(n, nk));
   Chunk acc[4];
   if (used == 0) acc[0].setZero(len);
-  if constexpr (Mode != Accumulate::assign) acc[0] = dst.col(0).template segment<L>(i0, len);
+  using In = Eigen::Map<const Chunk>;
+  if constexpr (Mode != Accumulate::assign) acc[0] = In(dst.data() + i0, len);
   for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) {
-    terms(k, [&](const auto& col, double bk) {
+    terms(k, [&](const double* col, double bk) {
       if (Mode == Accumulate::subtract) bk = -bk;
-      if (first && (Mode == Accumulate::assign || c > 0)) acc[c] = col.template segment<L>(i0, len) * bk;
-      else acc[c] += col.template segment<L>(i0, len) * bk;
+      if (first && (Mode == Accumulate::assign || c > 0)) acc[c] = In(col + i0, len) * bk;
+      else acc[c] += In(col + i0, len) * bk;
     });
   });
   reduce_partials(acc, used);
-  dst.col(0).template segment<L>(i0, len) = acc[0];
+  Eigen::Map<Chunk>(dst.data() + i0, len) = acc[0];
 }
 
 /// dst (Mode) sum_k terms(k) for a fixed number of rows: nk partial sums over k
 /// (product_split_k(), for_each_term_by_partial()), reduced over the partials that got a term.
-template <int Rows, Accumulate Mode, class DD, class Terms>
-EIGEN_ALWAYS_INLINE void matvec_fixed(Eigen::MatrixBase<DD>& dst, const Terms& terms) noexcept {
-  constexpr int nk = product_split_k(Rows);
+template <Accumulate Mode, int R, class Terms>
+EIGEN_ALWAYS_INLINE void matvec_fixed(ColumnsView<R, 1>& dst, const Terms& terms) noexcept {
+  constexpr int nk = product_split_k(R);
   const Eigen::Index n = terms.cols();
   const int used = static_cast<int>(std::min<Eigen::Index>(n, nk));
-  SplitColumn<Rows> acc[nk];
+  SplitColumn<R> acc[nk];
   if (used == 0) acc[0].zero();
-  if constexpr (Mode != Accumulate::assign) acc[0].load(dst.col(0));
+  if constexpr (Mode != Accumulate::assign) acc[0].load(dst.data());
   for_each_term_by_partial(nk, n, [&](int c, Eigen::Index k, bool first) PROPRIO_LAMBDA_INLINE {
-    terms(k, [&](const auto& col, double bk) PROPRIO_LAMBDA_INLINE {
+    terms(k, [&](const double* col, double bk) PROPRIO_LAMBDA_INLINE {
       if (Mode == Accumulate::subtract) bk = -bk;
       if (first && (Mode == Accumulate::assign || c > 0)) acc[c].set(col, bk);
       else acc[c].add(col, bk);
     });
   });
   reduce_partials(acc, used);
-  acc[0].store(dst.col(0));
+  acc[0].store(dst.data());
 }
 
 /// dst (Mode) sum_k terms(k) at dynamic sizes: the fixed path's partial sums in its order, over
 /// chunks of 8 rows held in stack vectors (no heap), so that every entry rounds as at fixed sizes.
-template <Accumulate Mode, class DD, class Terms>
-void matvec_dynamic(Eigen::MatrixBase<DD>& dst, Eigen::Index rows, const Terms& terms) noexcept {
+template <Accumulate Mode, int R, class Terms>
+void matvec_dynamic(ColumnsView<R, 1>& dst, Eigen::Index rows, const Terms& terms) noexcept {
   Eigen::Index i0 = 0;
   for (; i0 + 8 <= rows; i0 += 8) matvec_chunk<Mode, Eigen::Matrix<double, 8, 1>>(dst, rows, terms, i0, 8);
   if (i0 < rows) matvec_chunk<Mode, Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>>(dst, rows, terms, i0, rows - i0);
+}
+
+/// The kernel of product_into() for one shape: dst (R x C) (Mode) a (R x K) * b (K x C).
+template <Accumulate Mode, int R, int K, int C>
+EIGEN_ALWAYS_INLINE void product_kernel(ColumnsView<R, C> dst, ConstColumnsView<R, K> a, StridedView<K, C> b) noexcept {
+  constexpr bool fixed = R != Eigen::Dynamic && K != Eigen::Dynamic && C != Eigen::Dynamic;
+  if constexpr (K == 0) {  // e.g. Ap of a model without chambers
+    if constexpr (Mode == Accumulate::assign) dst.setZero();
+  } else if constexpr (fixed && C == 1) {
+    matvec_fixed<Mode>(dst, ProductTerms<R, K>{a, b});
+  } else if constexpr (fixed) {
+    constexpr int nb = product_block_columns<R>();
+    Eigen::Index j = 0;
+    for (; j + nb <= b.cols(); j += nb) product_columns<nb, Mode>(dst, a, b, j);
+    for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
+  } else if (b.cols() == 1) {
+    ColumnsView<R, 1> d{dst.data(), dst.rows(), 1, Eigen::OuterStride<>(dst.rows())};
+    matvec_dynamic<Mode>(d, a.rows(), ProductTerms<R, K>{a, StridedView<K, 1>{b.data(), b.rows(), 1, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(b.outerStride(), b.innerStride())}});
+  } else {
+    // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
+    // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      if constexpr (Mode == Accumulate::assign) dst.col(j).setZero();
+      for (Eigen::Index k = 0; k < a.cols(); ++k)
+        dst.col(j) += a.col(k) * (Mode == Accumulate::subtract ? -b(k, j) : b(k, j));
+    }
+  }
 }
 
 /// dst = a * b, dst += a * b or dst -= a * b on the hot path.
@@ -256,33 +340,28 @@ void matvec_dynamic(Eigen::MatrixBase<DD>& dst, Eigen::Index rows, const Terms& 
 /// 3.4 instructions per multiply-add. Here, at fixed sizes, each column of dst is accumulated
 /// as axpys of whole columns of a (fixed-length vector operations: every coefficient of b is
 /// broadcast once, the column stays in registers). Dynamic sizes run the same axpys in place.
-/// `a` must be stored by columns (not a transposed view); dst must not alias a or b.
+/// dst and `a` must be stored by columns (not transposed views), b any expression with direct
+/// access (a transposed block too); dst must not alias a or b. Each call becomes the shape's
+/// one product_kernel() (views above).
 template <Accumulate Mode, class DD, class DA, class DB>
 EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
-  auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
-  if constexpr (DA::ColsAtCompileTime == 0) {  // e.g. Ap of a model without chambers
-    if constexpr (Mode == Accumulate::assign) dst.setZero();
-  } else if constexpr (fixed_size_v<DA> && fixed_size_v<DB> && fixed_size_v<DD>) {
-    static_assert(!(DA::Flags & Eigen::RowMajorBit) || DA::ColsAtCompileTime == 1 || DA::RowsAtCompileTime == 1,
-                  "product_into: the left factor must be column-major (or a single row or column)");
-    if constexpr (DB::ColsAtCompileTime == 1) {
-      matvec_fixed<DA::RowsAtCompileTime, Mode>(dst, ProductTerms<DA, DB>{a.derived(), b.derived()});
-    } else {
-      constexpr int nb = product_block_columns<DA::RowsAtCompileTime>();
-      Eigen::Index j = 0;
-      for (; j + nb <= b.cols(); j += nb) product_columns<nb, Mode>(dst, a, b, j);
-      for (; j < b.cols(); ++j) product_columns<1, Mode>(dst, a, b, j);
-    }
-  } else if (b.cols() == 1) {
-    matvec_dynamic<Mode>(dst, a.rows(), ProductTerms<DA, DB>{a.derived(), b.derived()});
+  auto& dst = const_cast<DD&>(dst_.derived());  // Eigen's idiom for writable block arguments
+  const auto& bd = direct_access(b.derived());
+  product_kernel<Mode, DA::RowsAtCompileTime, DA::ColsAtCompileTime, DB::ColsAtCompileTime>(
+      columns_view(dst), const_columns_view(a.derived()), strided_view(bd));
+}
+
+/// The kernel of product_pair_into() for one shape.
+template <Accumulate Mode, int R, int K1, int K2>
+EIGEN_ALWAYS_INLINE void product_pair_kernel(ColumnsView<R, 1> dst, ConstColumnsView<R, K1> a1, StridedView<K1, 1> b1,
+                                             ConstColumnsView<R, K2> a2, StridedView<K2, 1> b2) noexcept {
+  if constexpr (K2 == 0) {  // e.g. G_p of a model without chambers
+    product_kernel<Mode, R, K1, 1>(dst, a1, b1);
   } else {
-    // Dynamic sizes: the same column axpys in the same order, in place (no workspace, no heap),
-    // so that the fixed- and dynamic-size paths round alike (they agree to 1e-12, tested).
-    for (Eigen::Index j = 0; j < b.cols(); ++j) {
-      if constexpr (Mode == Accumulate::assign) dst.col(j).setZero();
-      for (Eigen::Index k = 0; k < a.cols(); ++k)
-        dst.col(j) += a.col(k) * (Mode == Accumulate::subtract ? -b(k, j) : b(k, j));
-    }
+    using Terms = PairTerms<ProductTerms<R, K1>, ProductTerms<R, K2>>;
+    const Terms terms{{a1, b1}, {a2, b2}};
+    if constexpr (R != Eigen::Dynamic && K1 != Eigen::Dynamic && K2 != Eigen::Dynamic) matvec_fixed<Mode>(dst, terms);
+    else matvec_dynamic<Mode>(dst, a1.rows(), terms);
   }
 }
 
@@ -295,17 +374,12 @@ EIGEN_ALWAYS_INLINE void product_pair_into(const Eigen::MatrixBase<DD>& dst_, co
                                            const Eigen::MatrixBase<DB1>& b1, const Eigen::MatrixBase<DA2>& a2,
                                            const Eigen::MatrixBase<DB2>& b2) noexcept {
   static_assert(DB1::ColsAtCompileTime == 1 && DB2::ColsAtCompileTime == 1, "product_pair_into: vector factors");
-  auto& dst = const_cast<Eigen::MatrixBase<DD>&>(dst_);  // Eigen's idiom for writable block arguments
-  using Terms = PairTerms<ProductTerms<DA1, DB1>, ProductTerms<DA2, DB2>>;
-  const Terms terms{{a1.derived(), b1.derived()}, {a2.derived(), b2.derived()}};
-  if constexpr (DA2::ColsAtCompileTime == 0) {  // e.g. G_p of a model without chambers
-    product_into<Mode>(dst, a1, b1);
-  } else if constexpr (fixed_size_v<DA1> && fixed_size_v<DA2> && fixed_size_v<DD>) {
-    static_assert(int(DA1::RowsAtCompileTime) == int(DA2::RowsAtCompileTime), "product_pair_into: a1 and a2 differ in rows");
-    matvec_fixed<DA1::RowsAtCompileTime, Mode>(dst, terms);
-  } else {
-    matvec_dynamic<Mode>(dst, a1.rows(), terms);
-  }
+  static_assert(int(DA1::RowsAtCompileTime) == int(DA2::RowsAtCompileTime), "product_pair_into: a1 and a2 differ in rows");
+  auto& dst = const_cast<DD&>(dst_.derived());  // Eigen's idiom for writable block arguments
+  const auto& b1d = direct_access(b1.derived());
+  const auto& b2d = direct_access(b2.derived());
+  product_pair_kernel<Mode, DA1::RowsAtCompileTime, DA1::ColsAtCompileTime, DA2::ColsAtCompileTime>(
+      columns_view(dst), const_columns_view(a1.derived()), strided_view(b1d), const_columns_view(a2.derived()), strided_view(b2d));
 }
 
 /// Column i of K in place: K.col(i) = (K.col(i) - sum_{k0 <= k < k1} coef(k) K.col(k)) * scale,
@@ -316,9 +390,9 @@ void column_axpys(Eigen::MatrixBase<DK>& K, Eigen::Index i, Eigen::Index k0, Eig
                   double scale) noexcept {
   if constexpr (DK::RowsAtCompileTime != Eigen::Dynamic) {
     SplitColumn<DK::RowsAtCompileTime> acc;
-    acc.load(K.col(i));
-    for (Eigen::Index k = k0; k < k1; ++k) acc.add(K.col(k), -coef(k));
-    acc.store(K.col(i), scale);
+    acc.load(column_data(K, i));
+    for (Eigen::Index k = k0; k < k1; ++k) acc.add(column_data(K, k), -coef(k));
+    acc.store(column_data(K, i), scale);
   } else {
     for (Eigen::Index k = k0; k < k1; ++k) K.col(i) += K.col(k) * (-coef(k));
     K.col(i) *= scale;
@@ -404,12 +478,12 @@ bool cholesky_in_place(Eigen::MatrixBase<D>& A) noexcept {
       // rows above j of acc mix L with the upper triangle: stored, never read (rows i >= j of
       // acc combine rows i >= j > k of the earlier columns, all in the lower triangle)
       SplitColumn<D::RowsAtCompileTime> acc;
-      acc.load(A.col(j));
-      for (Eigen::Index k = 0; k < j; ++k) acc.add(A.col(k), -A(j, k));
+      acc.load(column_data(A, j));
+      for (Eigen::Index k = 0; k < j; ++k) acc.add(column_data(A, k), -A(j, k));
       const double d = acc(j);
       if (!(d > 0.0)) return false;
       const double ljj = std::sqrt(d), inv = 1.0 / ljj;
-      acc.store(A.col(j), inv);
+      acc.store(column_data(A, j), inv);
       A(j, j) = ljj;
     } else {
       const Eigen::Index m = A.rows() - j;

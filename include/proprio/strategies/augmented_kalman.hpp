@@ -523,7 +523,8 @@ class AugmentedKalmanCore {
     product_into<Accumulate::add>(X_, K_, nu_);
     if (update_overflowed()) return Status::outlier_rejected;
     W_ = -PHt_;
-    product_into<Accumulate::add>(W_, K_, 0.5 * S_);
+    L_ = 0.5 * S_;  // the factor of S is not needed after the gain: its storage holds S / 2
+    product_into<Accumulate::add>(W_, K_, L_);
     product_into<Accumulate::assign>(Pn_, W_, K_.transpose());
     // exactly symmetric: P^- is (predict()), and Pn + Pn^T summed first is (Pp + Pn) + Pn^T
     // would round entries (i, j) and (j, i) in different orders
