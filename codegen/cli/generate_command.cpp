@@ -1,5 +1,5 @@
 // proprio generate ROBOT.yaml --out DIR [--json] [--check] [--no-full] [--lambda L] [--allow-unobservable]
-//                  [--route R] [--ritz-tolerance T]
+//                  [--route R] [--ritz-tolerance T] [--instantiate CASE:STRATEGY ...] [--estimators-source FILE]
 // Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
 // nothing is written: the headers under DIR are compared numerically with a fresh generation
 // (exit status 1 and the first difference when they are not current).
@@ -25,6 +25,8 @@ void add_generate_command(CLI::App& app) {
   auto tolerance = std::make_shared<double>(1e-9);
   auto route = std::make_shared<std::string>();
   auto ritz_tolerance = std::make_shared<std::optional<double>>();
+  auto instantiate = std::make_shared<std::vector<std::string>>();
+  auto estimators_source = std::make_shared<std::string>();
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
   cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
   cmd->add_flag("--json", *json, "print the generation report as JSON");
@@ -36,6 +38,11 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)");
   cmd->add_option("--route", *route, "reduction route: auto | dense | ritz (docs/reduction.md)");
   cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted");
+  cmd->add_option("--instantiate", *instantiate,
+                  "also emit the estimators library (estimators.hpp, estimators.cpp) compiling Estimator<CASE, ..., STRATEGY> "
+                  "once; CASE * for every case; repeatable (docs/codegen.md)");
+  cmd->add_option("--estimators-source", *estimators_source,
+                  "write estimators.cpp to FILE instead of DIR/proprio/robots/<robot>/ (a build system's fixed path)");
   cmd->callback([=] {
     codegen::GenerateOptions options;
     if (!route->empty()) options.route = codegen::parse_route(*route);
@@ -47,7 +54,18 @@ void add_generate_command(CLI::App& app) {
       progress(std::string(stage) + (fraction > 0 && fraction < 1 ? " " + std::to_string(static_cast<int>(100 * fraction)) + "%" : ""));
     };
     const codegen::GeneratedRobot g = codegen::generate(*robot_file, options);
-    const std::vector<codegen::EmittedFile> files = codegen::emit_headers(g, options.full_shape);
+    std::vector<codegen::EmittedFile> files = codegen::emit_headers(g, options.full_shape);
+    std::vector<codegen::EstimatorInstance> instances;
+    for (const std::string& text : *instantiate) instances.push_back(codegen::parse_estimator_instance(text));
+    std::vector<codegen::EmittedFile> library = codegen::emit_estimators(g, instances);
+    if (library.empty() && !estimators_source->empty())
+      throw codegen::GenerateError("--estimators-source needs at least one --instantiate CASE:STRATEGY");
+    if (!library.empty() && !estimators_source->empty()) {
+      // the source goes where the build system expects it (an absolute path, or one relative to the cwd)
+      codegen::EmittedFile& source = library.back();
+      source.path = std::filesystem::absolute(*estimators_source).lexically_normal();
+    }
+    files.insert(files.end(), library.begin(), library.end());
     progress("");
     if (*check) {
       bool current = true;

@@ -350,7 +350,118 @@ std::string full_case_header(const GeneratedRobot& g, const GeneratedCase& c) {
   return s;
 }
 
+/// snake_case of a strategy's type name: AugmentedKalman -> augmented_kalman.
+std::string snake_case(const std::string& name) {
+  std::string s;
+  for (char c : name) {
+    if (std::isupper(static_cast<unsigned char>(c))) {
+      if (!s.empty()) s += '_';
+      s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    } else {
+      s += c;
+    }
+  }
+  return s;
+}
+
+struct StrategyInfo {
+  const char* name;
+  const char* header;
+  bool actuation;  ///< runs models with pressure chambers
+};
+constexpr StrategyInfo kStrategies[] = {
+    {"AugmentedKalman", "proprio/strategies/augmented_kalman.hpp", true},
+    {"SteadyStateKalman", "proprio/strategies/steady_state_kalman.hpp", true},
+    {"StaticLeastSquares", "proprio/strategies/static_least_squares.hpp", false},
+    {"MomentumObserver", "proprio/strategies/momentum_observer.hpp", true},
+};
+
 }  // namespace
+
+EstimatorInstance parse_estimator_instance(const std::string& text) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size() || text.find(':', colon + 1) != std::string::npos)
+    throw GenerateError("--instantiate '" + text + "': expected CASE:STRATEGY (for example tip:AugmentedKalman, or *:AugmentedKalman for every case)");
+  return {text.substr(0, colon), text.substr(colon + 1)};
+}
+
+std::vector<EmittedFile> emit_estimators(const GeneratedRobot& g, const std::vector<EstimatorInstance>& instances) {
+  if (instances.empty()) return {};
+  struct Resolved {
+    const GeneratedCase* c;
+    const StrategyInfo* s;
+  };
+  std::vector<Resolved> list;
+  for (const EstimatorInstance& inst : instances) {
+    const StrategyInfo* s = nullptr;
+    for (const StrategyInfo& k : kStrategies)
+      if (inst.strategy == k.name) s = &k;
+    if (s == nullptr)
+      throw GenerateError("--instantiate " + inst.contact_case + ":" + inst.strategy + ": unknown strategy '" + inst.strategy +
+                          "' (AugmentedKalman, SteadyStateKalman, StaticLeastSquares, MomentumObserver)");
+    bool found = false;
+    for (const GeneratedCase& c : g.cases) {
+      if (inst.contact_case != "*" && inst.contact_case != c.model.name) continue;
+      found = true;
+      const std::string what = "--instantiate " + c.model.name + ":" + s->name;
+      if (!s->actuation && c.model.pressure_inputs > 0)
+        throw GenerateError(what + ": " + s->name + " is quasi-static without actuation, but case '" + c.model.name + "' has " +
+                            std::to_string(c.model.pressure_inputs) + " pressure chambers");
+      if (!c.observability.observable())
+        throw GenerateError(what + ": the sensor set of case '" + c.model.name + "' is not observable (MATH.md §7)");
+      bool duplicate = false;
+      for (const Resolved& r : list) duplicate = duplicate || (r.c == &c && r.s == s);
+      if (!duplicate) list.push_back({&c, s});
+    }
+    if (!found)
+      throw GenerateError("--instantiate " + inst.contact_case + ":" + inst.strategy + ": robot '" + g.robot.name +
+                          "' has no contact case '" + inst.contact_case + "'");
+  }
+  const std::string hpp_path = header_path(g, "estimators.hpp"), cpp_path = header_path(g, "estimators.cpp");
+  const std::string ns = "proprio::robots::" + g.robot.name;
+  auto type_of = [&](const Resolved& r) {
+    const std::string& cn = r.c->model.name;
+    return "proprio::Estimator<" + ns + "::" + cn + ", " + ns + "::" + cn + "_sensors, proprio::NoiseFor<" + ns + "::" + cn + ", " +
+           ns + "::" + cn + "_sensors>, proprio::strategies::" + r.s->name + ">";
+  };
+  std::string h = banner(g, hpp_path, "the estimators compiled once in the estimators library (estimators.cpp)");
+  h += "#pragma once
+
+#include "proprio/estimator.hpp"
+";
+  for (const StrategyInfo& k : kStrategies) {
+    bool used = false;
+    for (const Resolved& r : list) used = used || r.s == &k;
+    if (used) h += "#include "" + std::string(k.header) + ""
+";
+  }
+  h += "#include "" + header_path(g, g.robot.name + ".hpp") + ""
+
+";
+  h += "namespace " + ns + " {
+
+";
+  for (const Resolved& r : list)
+    h += "/// Case '" + r.c->model.name + "' with " + r.s->name + ".
+using " + r.c->model.name + "_" + snake_case(r.s->name) +
+         " = " + type_of(r) + ";
+";
+  h += "
+}  // namespace " + ns + "
+
+";
+  h += "// Compiled in estimators.cpp: a translation unit that includes this header instantiates none of them.
+";
+  for (const Resolved& r : list) h += "extern template class " + type_of(r) + ";
+";
+  std::string c = banner(g, cpp_path, "explicit instantiations of the estimators declared in estimators.hpp");
+  c += "#include "" + hpp_path + ""
+
+";
+  for (const Resolved& r : list) c += "template class " + type_of(r) + ";
+";
+  return {{hpp_path, h}, {cpp_path, c}};
+}
 
 std::vector<EmittedFile> emit_headers(const GeneratedRobot& g, bool full_shape) {
   if (g.cases.empty()) throw GenerateError("nothing to emit: robot '" + g.robot.name + "' has no contact case");

@@ -66,9 +66,7 @@ class Estimator {
 
   /// Construction: copies the model and sensor matrices, validates the noise, precomputes gains.
   /// Never throws on bad values: check status().
-  explicit Estimator(const NoiseT& noise, const Options& options = Options{}) {
-    status_ = core_.init(model_data<Model>(), sensor_data<Sensors>(), noise, options);
-  }
+  explicit Estimator(const NoiseT& noise, const Options& options = Options{});
 
   Status status() const noexcept { return status_; }
 
@@ -79,15 +77,18 @@ class Estimator {
                   "proprio: actuation given to a model without pressure chambers (Model::p == 0): call step(y) or step(y, mask)");
     static_assert(DP::SizeAtCompileTime == Model::p || DP::SizeAtCompileTime == Eigen::Dynamic,
                   "proprio: size mismatch: pressures must have Model::p entries");
-    return core_.step(y, pressures, mask);
+    return update(y, pressures, mask);
   }
 
-  /// One sample of a model without actuation.
+  /// One sample of a model without actuation (a template only so that an explicit instantiation
+  /// of a model with chambers does not instantiate it).
+  template <int = 0>
   Status step(const Measurement& y, ImuMask mask = ImuMask{}) noexcept {
     static_assert(Model::p == 0,
                   "proprio: this model has pressure chambers (Model::p > 0): pass the pressures, step(y, p, mask)");
-    return core_.step(y, Pressures{}, mask);
+    return update(y, Pressures{}, mask);
   }
+
 
   void reset() noexcept { core_.reset(); }
 
@@ -97,7 +98,7 @@ class Estimator {
   decltype(auto) xi_covariance() const noexcept { return core_.xi_covariance(); }
   decltype(auto) force_covariance() const noexcept { return core_.force_covariance(); }
   /// Output-node displacements U_1 xi (3 per output node of the model).
-  const Vec<times(3, Model::outputs)>& node_displacements() noexcept { return core_.node_displacements(); }
+  const Vec<times(3, Model::outputs)>& node_displacements() noexcept;
   std::uint64_t rejections() const noexcept { return core_.rejections(); }
   double last_log_likelihood() const noexcept { return core_.last_log_likelihood(); }
 
@@ -105,8 +106,32 @@ class Estimator {
   const Core& core() const noexcept { return core_; }
 
  private:
+  /// The step itself, for both forms above: the member an explicit instantiation of the
+  /// estimator (`template class Estimator<...>;`, the generated estimators library) compiles, so
+  /// that a translation unit seeing the matching `extern template` compiles none of the filter.
+  Status update(const Measurement& y, const Pressures& pressures, ImuMask mask) noexcept;
+
   Core core_;
   Status status_ = Status::not_initialized;
 };
+
+// Defined outside the class, so not inline: a translation unit that sees an `extern template
+// class Estimator<...>;` (a generated estimators header) leaves them to the library that
+// instantiates them.
+template <class Model, class Sensors, class NoiseT, class Strategy>
+Estimator<Model, Sensors, NoiseT, Strategy>::Estimator(const NoiseT& noise, const Options& options) {
+  status_ = core_.init(model_data<Model>(), sensor_data<Sensors>(), noise, options);
+}
+
+template <class Model, class Sensors, class NoiseT, class Strategy>
+Status Estimator<Model, Sensors, NoiseT, Strategy>::update(const Measurement& y, const Pressures& pressures,
+                                                           ImuMask mask) noexcept {
+  return core_.step(y, pressures, mask);
+}
+
+template <class Model, class Sensors, class NoiseT, class Strategy>
+const Vec<times(3, Model::outputs)>& Estimator<Model, Sensors, NoiseT, Strategy>::node_displacements() noexcept {
+  return core_.node_displacements();
+}
 
 }  // namespace proprio

@@ -11,6 +11,20 @@ endif()
 proprio_generate(TARGET proprio_generated_tiny ROBOT data/tiny.yaml)
 proprio_generate(TARGET proprio_generated_tiny_one_imu ROBOT data/tiny_one_imu.yaml NO_FULL ALLOW_UNOBSERVABLE)
 
+# The estimators library (INSTANTIATE): a consumer that compiles none of the estimators it runs.
+proprio_generate(TARGET proprio_generated_tiny_library ROBOT data/tiny.yaml NO_FULL
+                 INSTANTIATE tip:AugmentedKalman mid:SteadyStateKalman *:StaticLeastSquares)
+proprio_add_gtest(generated_estimators_library_test estimators_library_test.cpp LIBS proprio_generated_tiny_library LABELS generated)
+find_program(PROPRIO_NM NAMES nm)
+if(PROPRIO_NM)
+  add_test(NAME generated.estimators_library_is_linked_not_compiled
+    COMMAND ${CMAKE_COMMAND} -DNM=${PROPRIO_NM}
+            "-DOBJECT=$<TARGET_OBJECTS:generated_estimators_library_test>"
+            "-DLIBRARY=$<TARGET_FILE:proprio_generated_tiny_library_estimators>" -DCOUNT=4
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_instantiated_elsewhere.cmake)
+  set_tests_properties(generated.estimators_library_is_linked_not_compiled PROPERTIES LABELS generated)
+endif()
+
 proprio_add_gtest(generated_model_test model_test.cpp LIBS proprio_codegen proprio_generated_tiny LABELS generated)
 target_compile_definitions(generated_model_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # The committed bar and PneuNet headers (generated/): tested when present.

@@ -156,6 +156,25 @@ struct EmittedFile {
 /// the same GeneratedRobot gives the same bytes.
 std::vector<EmittedFile> emit_headers(const GeneratedRobot& robot, bool full_shape = true);
 
+/// One estimator the generated estimators library compiles: `proprio::Estimator<case,
+/// case_sensors, NoiseFor<...>, strategies::<strategy>>` (`proprio generate --instantiate
+/// CASE:STRATEGY`; CASE `*` for every contact case).
+struct EstimatorInstance {
+  std::string contact_case;
+  std::string strategy;  ///< AugmentedKalman, SteadyStateKalman, StaticLeastSquares or MomentumObserver
+};
+/// "CASE:STRATEGY" -> EstimatorInstance; throws GenerateError naming the text when malformed.
+EstimatorInstance parse_estimator_instance(const std::string& text);
+
+/// The explicit-instantiation pair of the estimators asked for (docs/codegen.md, "Estimators
+/// library"): proprio/robots/<robot>/estimators.hpp (aliases and `extern template` declarations:
+/// a translation unit that includes it compiles none of these estimators) and
+/// proprio/robots/<robot>/estimators.cpp (the `template class` definitions, compiled once into
+/// the library). Throws GenerateError for an unknown case or strategy, a strategy that cannot
+/// run the case (StaticLeastSquares on a case with pressure chambers) or an unobservable sensor
+/// set. Empty when `instances` is.
+std::vector<EmittedFile> emit_estimators(const GeneratedRobot& robot, const std::vector<EstimatorInstance>& instances);
+
 /// Write the files under `out_dir` (directories created). Returns the paths written.
 std::vector<std::filesystem::path> write_files(const std::vector<EmittedFile>& files,
                                                const std::filesystem::path& out_dir);

@@ -1,0 +1,27 @@
+# ctest helper: the object file OBJECT (a translation unit that includes a generated
+# estimators.hpp) defines no member of proprio::Estimator<...> (they come from the estimators
+# library), and the library LIBRARY defines the step of every estimator it was asked for (COUNT).
+# -DNM= -DOBJECT= -DLIBRARY= -DCOUNT=
+foreach(v NM OBJECT LIBRARY COUNT)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "expect_instantiated_elsewhere: -D${v}= missing")
+  endif()
+endforeach()
+execute_process(COMMAND ${NM} -C --defined-only ${OBJECT} RESULT_VARIABLE rc OUTPUT_VARIABLE own ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "nm ${OBJECT} failed: ${err}")
+endif()
+string(REGEX MATCHALL "proprio::Estimator<[^\n]*::update\\(" compiled_here "${own}")
+if(compiled_here)
+  message(FATAL_ERROR "${OBJECT} compiles estimators it should take from the library:\n${compiled_here}")
+endif()
+execute_process(COMMAND ${NM} -C --defined-only ${LIBRARY} RESULT_VARIABLE rc OUTPUT_VARIABLE lib ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "nm ${LIBRARY} failed: ${err}")
+endif()
+string(REGEX MATCHALL "proprio::Estimator<[^\n]*::update\\(" steps "${lib}")
+list(LENGTH steps n)
+if(NOT n EQUAL COUNT)
+  message(FATAL_ERROR "${LIBRARY} defines ${n} estimator steps, expected ${COUNT}:\n${steps}")
+endif()
+message(STATUS "the consumer compiles no estimator; the library holds ${n}")
