@@ -54,6 +54,7 @@
 #include <utility>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/dense.hpp"
 #include "proprio/detail/kernels.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
@@ -117,11 +118,57 @@ constexpr int max_state(std::index_sequence<I...>) {
   return m;
 }
 
-/// The constant matrices of one contact case (construction time) and its filter's step.
-template <class M, class S>
+/// The construction of one contact case's constant matrices (MovingCase::build()), at dynamic
+/// sizes (detail/dense.hpp: one instantiation for every case and shape). Psi may be empty (the
+/// reduced static response stands in, D = 0). False if Kr, R, R's displacement block or the
+/// force fit's normal matrix is not positive definite, or a result is not finite.
+struct MovingCaseMatrices {
+  Eigen::MatrixXd F, Q, H, G, J, Rinv, ls_force, static_xi;
+  double logdet_R = 0.0;
+
+  template <int = 0>
+  bool build(const Eigen::MatrixXd& A1, const Eigen::MatrixXd& Af, const Eigen::MatrixXd& Kr, const Eigen::MatrixXd& Brf,
+             const Eigen::MatrixXd& HU1, const Eigen::MatrixXd& Psi_full, bool rates, const Eigen::MatrixXd& R,
+             const Eigen::MatrixXd& Qz, const Eigen::MatrixXd& Cf, double force_prior_variance) {
+    using Eigen::MatrixXd;
+    const Eigen::Index r = Kr.rows(), q = Brf.cols(), nz = 2 * r, n = nz + q, nd = HU1.rows(), ny = R.rows();
+    static_xi = Brf;
+    if (!dense::spd_solve(Kr, static_xi)) return false;
+    const MatrixXd Psi = Psi_full.size() != 0 ? Psi_full : MatrixXd(HU1 * static_xi);
+    F.setZero(n, n);
+    F.topLeftCorner(nz, nz) = A1;
+    F.topRightCorner(nz, q) = Af;
+    F.bottomRightCorner(q, q).setIdentity();
+    Q.setZero(n, n);
+    Q.topLeftCorner(nz, nz) = Qz;
+    Q.bottomRightCorner(q, q) = Cf;
+    H.setZero(ny, n);
+    if (rates) H.topLeftCorner(nd, r) = HU1;
+    H.block(ny - nd, r, nd, r) = HU1;
+    H.block(ny - nd, nz, nd, q) = Psi - HU1 * static_xi;  // D_j
+    MatrixXd Lr;
+    if (!dense::cholesky(R, Lr)) return false;
+    Rinv = MatrixXd::Identity(ny, ny);
+    dense::cholesky_solve_in_place(Lr, Rinv);
+    logdet_R = dense::log_det_from_cholesky(Lr);
+    G = H.transpose() * Rinv;
+    const MatrixXd J0 = G * H;
+    J = 0.5 * (J0 + J0.transpose());
+    MatrixXd RdPsi = Psi;
+    if (!dense::spd_solve(R.bottomRightCorner(nd, nd), RdPsi)) return false;
+    ls_force = RdPsi.transpose();
+    if (!dense::spd_solve(Psi.transpose() * RdPsi + MatrixXd::Identity(q, q) / force_prior_variance, ls_force)) return false;
+    return Q.allFinite() && F.allFinite() && G.allFinite() && J.allFinite() && ls_force.allFinite() && std::isfinite(logdet_R);
+  }
+};
+
+/// The constant matrices of one contact case (construction time) and its filter's step, keyed on
+/// the case's shape (reduced order R, force components Q, measurement rows NY, of them ND
+/// displacement rows, NO3 output rows): cases of the same shape share one instantiation.
+template <int R, int Q_, int NY, int ND, int NO3>
 struct MovingCase {
-  static constexpr int r = M::r, q = M::q, nz = 2 * r, n = nz + q, ny = measurement_rows_v<S>, nd = 6 * S::imus;
-  static constexpr int no3 = 3 * M::outputs;
+  static constexpr int r = R, q = Q_, nz = 2 * r, n = nz + q, ny = NY, nd = ND;
+  static constexpr int no3 = NO3;
   using X = Vec<n>;
   using P = Mat<n, n>;
 
@@ -137,49 +184,13 @@ struct MovingCase {
   Mat<no3, r> U1_out;
   Mat<3, q> basis;           // force coordinates -> contact x, y, z
 
-  /// Construction: false if R or Kr is not positive definite. s0^2: force_prior_variance.
-  bool build(const NoiseFor<M, S>& noise, double force_prior_variance) {
-    const Mat<nd, r> HU1 = S::HU1();
-    Mat<r, r> Kr = M::Kr();
-    Eigen::LLT<Mat<r, r>> kllt(Kr);
-    if (kllt.info() != Eigen::Success) return false;
-    static_xi = kllt.solve(M::Brf());
-    Mat<nd, q> Psi, D;
-    if constexpr (has_static_response<S>::value) {
-      Psi = S::static_response();
-      D = Psi - HU1 * static_xi;
-    } else {
-      Psi = HU1 * static_xi;
-      D.setZero();
-    }
-    F.setZero();
-    F.template topLeftCorner<nz, nz>() = M::A1();
-    F.template topRightCorner<nz, q>() = M::Af();
-    F.template bottomRightCorner<q, q>().setIdentity();
-    Q.setZero();
-    Q.template topLeftCorner<nz, nz>() = noise.Qz();
-    Q.template bottomRightCorner<q, q>() = noise.Cf();
-    H.setZero();
-    if constexpr (S::rates) H.template topLeftCorner<nd, r>() = HU1;
-    H.template block<nd, r>(ny - nd, r) = HU1;
-    H.template block<nd, q>(ny - nd, nz) = D;
-    Eigen::LLT<Mat<ny, ny>> rllt(noise.R());
-    if (rllt.info() != Eigen::Success) return false;
-    Rinv = rllt.solve(Mat<ny, ny>::Identity());
-    logdet_R = 2.0 * rllt.matrixLLT().diagonal().array().log().sum();
-    G = H.transpose() * Rinv;
-    J = G * H;
-    J = 0.5 * (J + J.transpose()).eval();
-    const Mat<nd, nd> Rd = noise.R().template bottomRightCorner<nd, nd>();
-    Eigen::LLT<Mat<nd, nd>> dllt(Rd);
-    if (dllt.info() != Eigen::Success) return false;
-    const Mat<nd, q> RdPsi = dllt.solve(Psi);
-    Eigen::LLT<Mat<q, q>> nllt(Psi.transpose() * RdPsi + Mat<q, q>::Identity() / force_prior_variance);
-    if (nllt.info() != Eigen::Success) return false;
-    ls_force = nllt.solve(RdPsi.transpose());
-    U1_out = M::U1_out();
-    basis = force_basis_of<M>();
-    return Q.allFinite() && F.allFinite() && G.allFinite() && J.allFinite() && ls_force.allFinite();
+  /// Construction: the matrices of MovingCaseMatrices::build(), the output rows of U_1 and the
+  /// force basis, copied into the fixed-size members.
+  void assign(const MovingCaseMatrices& m, const Eigen::MatrixXd& U1_out_rows, const Eigen::MatrixXd& force_basis) {
+    F = m.F; Q = m.Q; H = m.H; G = m.G; J = m.J; Rinv = m.Rinv; logdet_R = m.logdet_R;
+    ls_force = m.ls_force; static_xi = m.static_xi;
+    U1_out = U1_out_rows;
+    basis = force_basis;
   }
 
   /// One Kalman step in information form on the remnant-free measurement y1 (header comment).
@@ -297,13 +308,14 @@ class MovingContactEstimator {
   template <std::size_t... I>
   struct noise_tuple<std::index_sequence<I...>> {
     using type = std::tuple<NoiseFor<Model<I>, Sens<I>>...>;
-    using consts = std::tuple<detail::MovingCase<Model<I>, Sens<I>>...>;
+    using consts = std::tuple<detail::MovingCase<Model<I>::r, Model<I>::q, measurement_rows_v<Sens<I>>, 6 * Sens<I>::imus,
+                                                 3 * Model<I>::outputs>...>;
   };
   using Seq = std::make_index_sequence<N>;
   static constexpr int ZMAX = detail::max_state<Models>(Seq{});
 
   template <std::size_t I>
-  using Const = detail::MovingCase<Model<I>, Sens<I>>;
+  using Const = std::tuple_element_t<I, typename noise_tuple<std::make_index_sequence<N>>::consts>;
   template <std::size_t I>
   struct Filter {
     typename Const<I>::X x;
@@ -474,7 +486,22 @@ class MovingContactEstimator {
 
   template <std::size_t... I>
   void build_all(const NoiseTuple& noises, bool& ok, std::index_sequence<I...>) {
-    ((ok = std::get<I>(noises).valid() && std::get<I>(consts_).build(std::get<I>(noises), opt_.initial_force_variance) && ok), ...);
+    ((ok = build_case<I>(std::get<I>(noises)) && ok), ...);
+  }
+  /// Case I's constant matrices (construction time, dynamic sizes: detail::MovingCaseMatrices).
+  template <std::size_t I>
+  bool build_case(const NoiseFor<Model<I>, Sens<I>>& noise) {
+    using M = Model<I>;
+    using S = Sens<I>;
+    if (!noise.valid()) return false;
+    Eigen::MatrixXd Psi;  // empty: the reduced static response stands in
+    if constexpr (detail::has_static_response<S>::value) Psi = S::static_response();
+    detail::MovingCaseMatrices m;
+    if (!m.build(M::A1(), M::Af(), M::Kr(), M::Brf(), S::HU1(), Psi, S::rates, noise.R(), noise.Qz(), noise.Cf(),
+                 opt_.initial_force_variance))
+      return false;
+    std::get<I>(consts_).assign(m, M::U1_out(), detail::force_basis_of<M>());
+    return true;
   }
 
   template <class F, std::size_t... I>
