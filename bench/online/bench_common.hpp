@@ -19,6 +19,7 @@
 #include "models/synthetic.hpp"
 #include "proprio/dynamic.hpp"
 #include "proprio/estimator.hpp"
+#include "proprio/strategies/static_least_squares.hpp"
 
 namespace proprio_bench {
 

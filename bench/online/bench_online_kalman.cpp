@@ -7,6 +7,7 @@
 PROPRIO_BENCH_GRID(proprio::strategies::AugmentedKalman, "AugmentedKalman");
 
 #ifndef PROPRIO_BENCH_FIXED_R  // the program's own translation unit (bench_common.hpp)
+#include "proprio/strategies/augmented_kalman.hpp"
 #include "proprio/switching.hpp"
 
 namespace {

@@ -10,7 +10,8 @@
 //   Status s = est.step(y, pressures, mask); // model with chambers
 //
 // Each template argument is checked at the top with a readable static_assert (model.hpp,
-// sensors.hpp, noise.hpp).
+// sensors.hpp, noise.hpp). Include the header of the strategy used
+// (proprio/strategies/<name>.hpp), or proprio/proprio.hpp for all of them.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,10 +22,6 @@
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
 #include "proprio/status.hpp"
-#include "proprio/strategies/augmented_kalman.hpp"
-#include "proprio/strategies/momentum_observer.hpp"
-#include "proprio/strategies/static_least_squares.hpp"
-#include "proprio/strategies/steady_state_kalman.hpp"
 
 namespace proprio {
 

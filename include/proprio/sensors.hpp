@@ -28,19 +28,10 @@
 #include <type_traits>
 
 #include "proprio/detail/dense.hpp"
+#include "proprio/detail/measurement_layout.hpp"
 #include "proprio/model.hpp"
 
 namespace proprio {
-
-/// Which IMUs are missing in a sample (bit i set = IMU i masked: predict-only for its rows).
-struct ImuMask {
-  std::uint32_t missing = 0;
-  static constexpr ImuMask none() noexcept { return ImuMask{0u}; }
-  static constexpr ImuMask only_missing(int imu) noexcept { return ImuMask{1u << imu}; }
-  constexpr bool is_missing(int imu) const noexcept { return ((missing >> imu) & 1u) != 0u; }
-  constexpr bool any() const noexcept { return missing != 0u; }
-  constexpr ImuMask with_missing(int imu) const noexcept { return ImuMask{missing | (1u << imu)}; }
-};
 
 /// Relative measurements of one IMU plate (MATH.md (4.2)): displacement = [u_i-u_j; u_j-u_k],
 /// velocity = its time derivative (from the gyro). valid = false masks the IMU.
@@ -48,15 +39,6 @@ struct ImuMeasurement {
   Eigen::Matrix<double, 6, 1> displacement = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix<double, 6, 1> velocity = Eigen::Matrix<double, 6, 1>::Zero();
   bool valid = true;
-};
-
-/// Row layout of y for m IMUs (see the header comment).
-struct MeasurementLayout {
-  int imus = 0;
-  bool rates = false;
-  constexpr int rows() const noexcept { return (rates ? 12 : 6) * imus; }
-  constexpr int displacement_row(int imu) const noexcept { return (rates ? 6 * imus : 0) + 6 * imu; }
-  constexpr int velocity_row(int imu) const noexcept { return 6 * imu; }  // only if rates
 };
 
 namespace detail {

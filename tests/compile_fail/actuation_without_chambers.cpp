@@ -1,5 +1,6 @@
 // Actuation (pressures) given to the estimator of a model without pressure chambers.
 #include "common.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 
 int main() {
   proprio::Estimator<cf::Oscillator, cf::OscillatorImus, cf::OscNoise, proprio::strategies::AugmentedKalman> e(cf::OscNoise{});

@@ -1,5 +1,6 @@
 // A sensor set whose H U_1 block does not have r columns.
 #include "common.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
 
 struct BadImus {
   using model = cf::Oscillator;
@@ -16,6 +17,6 @@ struct BadImus {
 
 int main() {
   using N = proprio::NoiseFor<cf::Oscillator, BadImus>;
-  proprio::Estimator<cf::Oscillator, BadImus, N, proprio::strategies::SteadyStateKalman> e(N{});
-  return static_cast<int>(e.status());
+  // the class-level checks fire when the type is instantiated: no member needs compiling
+  return sizeof(proprio::Estimator<cf::Oscillator, BadImus, N, proprio::strategies::SteadyStateKalman>) > 0 ? 0 : 1;
 }

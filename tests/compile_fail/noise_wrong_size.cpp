@@ -1,5 +1,6 @@
 // A noise type whose R does not match the sensor set's measurement rows.
 #include "common.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 
 int main() {
 #ifdef PROPRIO_KO
@@ -7,6 +8,6 @@ int main() {
 #else
   using N = proprio::Noise<12, 4, 1>;
 #endif
-  proprio::Estimator<cf::Oscillator, cf::OscillatorImus, N, proprio::strategies::AugmentedKalman> e(N{});
-  return static_cast<int>(e.status());
+  // the class-level checks fire when the type is instantiated: no member needs compiling
+  return sizeof(proprio::Estimator<cf::Oscillator, cf::OscillatorImus, N, proprio::strategies::AugmentedKalman>) > 0 ? 0 : 1;
 }

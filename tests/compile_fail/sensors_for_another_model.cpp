@@ -1,5 +1,6 @@
 // A sensor set generated for one model used with another.
 #include "common.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 
 struct OtherModel : cf::Oscillator {};  // same sizes, different type: another contact case
 
@@ -9,6 +10,6 @@ int main() {
 #else
   using Model = cf::Oscillator;
 #endif
-  proprio::Estimator<Model, cf::OscillatorImus, cf::OscNoise, proprio::strategies::AugmentedKalman> e(cf::OscNoise{});
-  return static_cast<int>(e.status());
+  // the class-level checks fire when the type is instantiated: no member needs compiling
+  return sizeof(proprio::Estimator<Model, cf::OscillatorImus, cf::OscNoise, proprio::strategies::AugmentedKalman>) > 0 ? 0 : 1;
 }

@@ -1,5 +1,6 @@
 // A sensor set whose optional static response at the sensors (H K^-1 A_e) does not have q columns.
 #include "common.hpp"
+#include "proprio/strategies/static_least_squares.hpp"
 
 struct BadResponse {
   using model = cf::Oscillator;
@@ -17,6 +18,6 @@ struct BadResponse {
 
 int main() {
   using N = proprio::NoiseFor<cf::Oscillator, BadResponse>;
-  proprio::Estimator<cf::Oscillator, BadResponse, N, proprio::strategies::StaticLeastSquares> e(N{});
-  return static_cast<int>(e.status());
+  // the class-level checks fire when the type is instantiated: no member needs compiling
+  return sizeof(proprio::Estimator<cf::Oscillator, BadResponse, N, proprio::strategies::StaticLeastSquares>) > 0 ? 0 : 1;
 }

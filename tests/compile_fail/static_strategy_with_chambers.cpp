@@ -1,5 +1,7 @@
 // The static least-squares strategy (no actuation, MATH.md §5) on a model with chambers.
 #include "common.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
+#include "proprio/strategies/static_least_squares.hpp"
 
 int main() {
   using N = proprio::NoiseFor<cf::Actuated, cf::ActuatedImus>;
@@ -8,6 +10,6 @@ int main() {
 #else
   using Strategy = proprio::strategies::AugmentedKalman;
 #endif
-  proprio::Estimator<cf::Actuated, cf::ActuatedImus, N, Strategy> e(N{});
-  return static_cast<int>(e.status());
+  // the class-level checks fire when the type is instantiated: no member needs compiling
+  return sizeof(proprio::Estimator<cf::Actuated, cf::ActuatedImus, N, Strategy>) > 0 ? 0 : 1;
 }

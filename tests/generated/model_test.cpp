@@ -15,6 +15,8 @@
 #include "proprio/robots/bar/bar.hpp"
 #include "proprio/robots/pneunet/pneunet.hpp"
 #endif
+#include "proprio/strategies/static_least_squares.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
 #include "proprio/switching.hpp"
 
 namespace {

@@ -2,6 +2,7 @@
 // is refused by the estimator's compile-time check. The test matches the static_assert message.
 #include "proprio/estimator.hpp"
 #include "proprio/robots/tiny_one_imu/tiny_one_imu.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
 
 namespace robot = proprio::robots::tiny_one_imu;
 using Est = proprio::Estimator<robot::tip, robot::tip_sensors, proprio::NoiseFor<robot::tip, robot::tip_sensors>,

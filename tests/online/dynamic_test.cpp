@@ -4,6 +4,10 @@
 #include "helpers.hpp"
 #include "models/synthetic.hpp"
 #include "proprio/dynamic.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
+#include "proprio/strategies/momentum_observer.hpp"
+#include "proprio/strategies/static_least_squares.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
 
 using namespace proprio;
 using namespace proprio_test;

@@ -12,6 +12,8 @@
 #include "models/synthetic.hpp"
 #include "proprio/dynamic.hpp"
 #include "proprio/estimator.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
+#include "proprio/strategies/steady_state_kalman.hpp"
 
 using namespace proprio;
 using namespace proprio_test;

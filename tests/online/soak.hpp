@@ -9,6 +9,7 @@
 #include "helpers.hpp"
 #include "models/synthetic.hpp"
 #include "proprio/estimator.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 
 namespace proprio_test {
 

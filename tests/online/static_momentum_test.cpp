@@ -7,6 +7,8 @@
 #include "models/oscillator.hpp"
 #include "models/synthetic.hpp"
 #include "proprio/estimator.hpp"
+#include "proprio/strategies/momentum_observer.hpp"
+#include "proprio/strategies/static_least_squares.hpp"
 
 using namespace proprio;
 using namespace proprio_test;

@@ -5,6 +5,7 @@
 
 #include "helpers.hpp"
 #include "models/chain.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 #include "proprio/switching.hpp"
 
 using namespace proprio;

@@ -7,13 +7,13 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <type_traits>
 #include <utility>
 
 #include "proprio/detail/kernels.hpp"
-#include "proprio/sensors.hpp"
-#include "proprio/status.hpp"
+#include "proprio/detail/measurement_layout.hpp"
 
 namespace proprio::detail {
 

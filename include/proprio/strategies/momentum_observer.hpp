@@ -43,7 +43,6 @@ class MomentumObserverCore {
   using SensorsT = SensorData<R, ND, Q>;
   using NoiseT = Noise<NY, Z, Q>;
   using Options = MomentumObserverOptions;
-  static constexpr bool has_covariance = false;
 
   Status init(const ModelT& m, const SensorsT& s, const NoiseT& n, const Options& o) {
     status_ = Status::not_initialized;
@@ -176,7 +175,6 @@ namespace strategies {
 /// MATH.md §9: generalized-momentum residual observer (comparison to the Kalman filter).
 struct MomentumObserver {
   using Options = MomentumObserverOptions;
-  static constexpr bool stateful = true;
   static constexpr bool supports_actuation = true;
   template <int R, int Q, int P, int ND, int NY, int NO>
   using core = detail::MomentumObserverCore<R, Q, P, ND, NY, NO>;

@@ -39,6 +39,7 @@
 
 #include "proprio/detail/common.hpp"
 #include "proprio/detail/dense.hpp"
+#include "proprio/detail/dense_decompositions.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -65,7 +66,6 @@ class StaticLeastSquaresCore {
   using SensorsT = SensorData<R, ND, Q>;
   using NoiseT = Noise<NY, Z, Q>;
   using Options = StaticLeastSquaresOptions;
-  static constexpr bool has_covariance = true;
 
   Status init(const ModelT& m, const SensorsT& s, const NoiseT& n, const Options& o) {
     status_ = Status::not_initialized;
@@ -272,7 +272,6 @@ namespace strategies {
 /// MATH.md §5: constant-gain least squares and disturbance-space projection (no actuation).
 struct StaticLeastSquares {
   using Options = StaticLeastSquaresOptions;
-  static constexpr bool stateful = false;
   static constexpr bool supports_actuation = false;
   template <int R, int Q, int P, int ND, int NY, int NO>
   using core = detail::StaticLeastSquaresCore<R, Q, P, ND, NY, NO>;

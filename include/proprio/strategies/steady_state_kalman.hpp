@@ -30,12 +30,13 @@
 #include <cstdint>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/compressed_measurement.hpp"
 #include "proprio/detail/dense.hpp"
+#include "proprio/detail/dense_decompositions.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
 #include "proprio/status.hpp"
-#include "proprio/strategies/augmented_kalman.hpp"
 
 namespace proprio {
 
@@ -124,7 +125,6 @@ class SteadyStateKalmanCore {
   using SensorsT = SensorData<R, ND, Q>;
   using NoiseT = Noise<NY, Z, Q>;
   using Options = SteadyStateKalmanOptions;
-  static constexpr bool has_covariance = true;
 
   Status init(const ModelT& m, const SensorsT& s, const NoiseT& n, const Options& o) {
     status_ = Status::not_initialized;
@@ -162,7 +162,8 @@ class SteadyStateKalmanCore {
     nc_ = lay_.rates ? z_ : r_;
     c0_ = lay_.rates ? 0 : r_;
     CompressedMeasurement cm;
-    if (Status st = cm.init(MatrixXd(n.R()), MatrixXd(Hz_.middleCols(c0_, nc_))); st != Status::ok) return status_ = st;
+    if (const Compression c = cm.init(MatrixXd(n.R()), MatrixXd(Hz_.middleCols(c0_, nc_))); c != Compression::ok)
+      return status_ = c == Compression::noise_not_positive_definite ? Status::invalid_noise : Status::numerical_failure;
     const MatrixXd Sc = dare_.P_prior.block(c0_, c0_, nc_, nc_) + cm.Rc;
     // The step whitens with constant matrices (step_compressed()), so that no triangular
     // substitution (a chain of dependent divisions) is left: L_c^-1 C_c and L_w^T for y, the
@@ -391,7 +392,6 @@ namespace strategies {
 /// Constant-gain Kalman filter (gain from the DARE at construction).
 struct SteadyStateKalman {
   using Options = SteadyStateKalmanOptions;
-  static constexpr bool stateful = true;
   static constexpr bool supports_actuation = true;
   template <int R, int Q, int P, int ND, int NY, int NO>
   using core = detail::SteadyStateKalmanCore<R, Q, P, ND, NY, NO>;

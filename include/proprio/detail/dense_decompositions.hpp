@@ -1,0 +1,48 @@
+// proprio online side, internal: the two construction-time decompositions beyond dense.hpp's
+// Cholesky, on Eigen::MatrixXd only (dense.hpp says why dynamic sizes): the thin SVD and an LU.
+// Apart from dense.hpp so that only the translation units that construct a strategy using them
+// parse and instantiate Eigen/SVD and Eigen/LU.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include <algorithm>
+
+namespace proprio::detail::dense {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+/// Thin singular value decomposition A = U diag(s) V^T (s descending) and the numerical rank
+/// (singular values above Eigen's default threshold, epsilon * min(rows, cols) relative to the
+/// largest). The one decomposition for pseudo-inverses, disturbance-space projections and the
+/// square root of a positive semidefinite matrix (for which U = V on the nonzero values).
+struct ThinSvd {
+  MatrixXd U, V;
+  VectorXd s;
+  Eigen::Index rank = 0;
+};
+
+/// The rectangular case runs as the square [A 0] or [A; 0] (zero rows or columns change neither
+/// the nonzero singular values nor their vectors), so that Eigen's JacobiSVD needs no QR
+/// preconditioner: half of its compile cost (measured) for a negligible cost at construction.
+template <int = 0>
+ThinSvd thin_svd(const MatrixXd& A) {
+  const Eigen::Index m = A.rows(), n = A.cols(), k = std::min(m, n), s = std::max(m, n);
+  MatrixXd sq = MatrixXd::Zero(s, s);
+  sq.topLeftCorner(m, n) = A;
+  const Eigen::JacobiSVD<MatrixXd, Eigen::NoQRPreconditioner> svd(sq, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return ThinSvd{svd.matrixU().topLeftCorner(m, k), svd.matrixV().topLeftCorner(n, k), svd.singularValues().head(k),
+                 std::min(svd.rank(), k)};
+}
+
+/// B <- A^-1 B for a square A (LU with partial pivoting; the DARE's (I + G X)^-1).
+template <int = 0>
+void general_solve_in_place(const MatrixXd& A, MatrixXd& B) {
+  const Eigen::PartialPivLU<MatrixXd> lu(A);
+  B = lu.solve(B);
+}
+
+}  // namespace proprio::detail::dense
