@@ -3,13 +3,16 @@
 // exactly the double the generator computed; matrices are column-major constexpr arrays mapped
 // by Eigen::Map and returned by value as fixed-size Eigen matrices (the model concept of
 // include/proprio/model.hpp). No timestamps, no absolute paths: the same input gives the same bytes.
+#include <cctype>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "number_text.hpp"
 #include "proprio/codegen/emit.hpp"
+#include "proprio/model.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -201,18 +204,19 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
   s += "  static constexpr double alpha = " + num(m.alpha) + ", beta = " + num(m.beta) + ";  ///< Rayleigh damping\n";
   s += "  static constexpr double energy_retained = " + num(m.energy_retained) + ";  ///< sum_{i<=r} sigma_i / sum sigma_i\n";
   s += "  static constexpr double lowest_frequency_hz = " + num(c.lowest_frequency_hz) + ";  ///< of (Kr, Mr)\n";
+  // the model concept's matrices, in the order and with the words of the online side's list
   const auto& d = c.discrete;
-  matrix_fn(s, "A1", d.A1, "2r x 2r PMI state matrix (MATH.md §4)");
-  matrix_fn(s, "Af", d.Af, "2r x q contact-force input (MATH.md §4)");
-  matrix_fn(s, "Ap", d.Ap, "2r x p pressure input (MATH.md §4)");
-  matrix_fn(s, "Mr", m.Mr, "U_1^T M U_1");
-  matrix_fn(s, "Cr", m.Cr, "U_1^T C U_1 = alpha Mr + beta Kr");
-  matrix_fn(s, "Kr", m.Kr, "U_1^T K U_1");
-  matrix_fn(s, "Brf", m.Br_f, "U_1^T A_e (N -> reduced load)");
-  matrix_fn(s, "Brp", m.Br_p, "U_1^T B_p (Pa -> reduced load)");
-  matrix_fn(s, "projection_gain", c.projection_gain, "q x r: f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, Phi = K^-1 A_e (3.5)");
-  matrix_fn(s, "U1_out", c.U1_out, "3 outputs x r: rows of U_1 at the output nodes (x, y, z per node)");
-  matrix_fn(s, "Phi_out", c.Phi_out, "3 outputs x q: rows of Phi = K^-1 A_e at the output nodes (m/N)");
+  const std::map<std::string, const Eigen::MatrixXd*> model_matrices = {
+      {"A1", &d.A1}, {"Af", &d.Af}, {"Ap", &d.Ap}, {"Mr", &m.Mr}, {"Cr", &m.Cr}, {"Kr", &m.Kr}, {"Brf", &m.Br_f},
+      {"Brp", &m.Br_p}, {"projection_gain", &c.projection_gain}, {"U1_out", &c.U1_out}, {"Phi_out", &c.Phi_out}};
+  auto emit_model_matrix = [&](const char* name, const char* doc) {
+    const auto it = model_matrices.find(name);
+    if (it == model_matrices.end()) throw GenerateError(std::string("internal: no value for the model matrix ") + name);
+    matrix_fn(s, name, *it->second, doc);
+  };
+#define PROPRIO_EMIT_MODEL_MATRIX(name, rows, cols, rows_text, cols_text, doc) emit_model_matrix(#name, doc);
+  PROPRIO_MODEL_MATRICES(PROPRIO_EMIT_MODEL_MATRIX)
+#undef PROPRIO_EMIT_MODEL_MATRIX
   const Eigen::Index nh = std::min<Eigen::Index>(m.hankel_values.size(), 2 * std::max<Eigen::Index>(r + m.sigma2.size(), 10));
   vector_fn(s, "hankel_values", m.hankel_values.head(nh), "leading position Hankel values sigma_i of the full model (MATH.md §3)");
   vector_fn(s, "reduced_hankel_values", m.reduced_hankel_values, "the reduced model's own Hankel values");

@@ -31,6 +31,23 @@ using Mat = Eigen::Matrix<double, Rows, Cols>;
 template <int Rows>
 using Vec = Eigen::Matrix<double, Rows, 1>;
 
+/// The matrices of a reduced model, written once: the concept check below, ModelData,
+/// model_data(), to_dynamic() and the generator's emitter all expand this list.
+/// X(name, rows, cols, rows in words, cols in words, what it is), with rows and cols in terms of
+/// Z = 2r, R = r, Q = q, P = p and NO3 = 3 outputs.
+#define PROPRIO_MODEL_MATRICES(X)                                                                         \
+  X(A1, Z, Z, "2r", "2r", "2r x 2r PMI state matrix (MATH.md §4)")                                         \
+  X(Af, Z, Q, "2r", "q", "2r x q contact-force input (MATH.md §4)")                                        \
+  X(Ap, Z, P, "2r", "p", "2r x p pressure input (MATH.md §4)")                                             \
+  X(Mr, R, R, "r", "r", "U_1^T M U_1")                                                                      \
+  X(Cr, R, R, "r", "r", "U_1^T C U_1 = alpha Mr + beta Kr")                                                 \
+  X(Kr, R, R, "r", "r", "U_1^T K U_1")                                                                      \
+  X(Brf, R, Q, "r", "q", "U_1^T A_e (N -> reduced load)")                                                   \
+  X(Brp, R, P, "r", "p", "U_1^T B_p (Pa -> reduced load)")                                                  \
+  X(projection_gain, Q, R, "q", "r", "q x r: f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, Phi = K^-1 A_e (3.5)")      \
+  X(U1_out, NO3, R, "3*outputs", "r", "3 outputs x r: rows of U_1 at the output nodes (x, y, z per node)")  \
+  X(Phi_out, NO3, Q, "3*outputs", "q", "3 outputs x q: rows of Phi = K^-1 A_e at the output nodes (m/N)")
+
 namespace detail {
 
 #define PROPRIO_DETAIL_HAS_STATIC(member)                                                      \
@@ -65,17 +82,9 @@ struct has_name<T, std::void_t<decltype(T::name)>>
   template <class T, int Rows, int Cols>                                                       \
   struct fn##_is<T, Rows, Cols, std::void_t<decltype(T::fn())>>                                \
       : std::is_same<std::decay_t<decltype(T::fn())>, Eigen::Matrix<double, Rows, Cols>> {};
-PROPRIO_DETAIL_MATRIX_FN(A1)
-PROPRIO_DETAIL_MATRIX_FN(Af)
-PROPRIO_DETAIL_MATRIX_FN(Ap)
-PROPRIO_DETAIL_MATRIX_FN(Mr)
-PROPRIO_DETAIL_MATRIX_FN(Cr)
-PROPRIO_DETAIL_MATRIX_FN(Kr)
-PROPRIO_DETAIL_MATRIX_FN(Brf)
-PROPRIO_DETAIL_MATRIX_FN(Brp)
-PROPRIO_DETAIL_MATRIX_FN(projection_gain)
-PROPRIO_DETAIL_MATRIX_FN(U1_out)
-PROPRIO_DETAIL_MATRIX_FN(Phi_out)
+#define PROPRIO_DETAIL_MODEL_MATRIX_FN(name, rows, cols, rows_text, cols_text, doc) PROPRIO_DETAIL_MATRIX_FN(name)
+PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_MODEL_MATRIX_FN)
+#undef PROPRIO_DETAIL_MODEL_MATRIX_FN
 PROPRIO_DETAIL_MATRIX_FN(HU1)
 PROPRIO_DETAIL_MATRIX_FN(static_response)
 #undef PROPRIO_DETAIL_MATRIX_FN
@@ -104,11 +113,10 @@ struct is_reduced_model {
   static constexpr bool sizes = has_r<M>::value && has_q<M>::value && has_p<M>::value &&
                                 has_outputs<M>::value && r > 0 && q > 0 && p >= 0 && no >= 0;
   static constexpr bool metadata = has_dt<M>::value && has_name<M>::value && has_contact_case<M>::value;
-  static constexpr bool matrices =
-      A1_is<M, 2 * r, 2 * r>::value && Af_is<M, 2 * r, q>::value && Ap_is<M, 2 * r, p>::value &&
-      Mr_is<M, r, r>::value && Cr_is<M, r, r>::value && Kr_is<M, r, r>::value &&
-      Brf_is<M, r, q>::value && Brp_is<M, r, p>::value && projection_gain_is<M, q, r>::value &&
-      U1_out_is<M, 3 * no, r>::value && Phi_out_is<M, 3 * no, q>::value;
+  static constexpr int Z = 2 * r, R = r, Q = q, P = p, NO3 = 3 * no;
+#define PROPRIO_DETAIL_MATRIX_OK(name, rows, cols, rows_text, cols_text, doc) &&name##_is<M, rows, cols>::value
+  static constexpr bool matrices = true PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_MATRIX_OK);
+#undef PROPRIO_DETAIL_MATRIX_OK
   static constexpr bool value = sizes && metadata && matrices;
 };
 
@@ -138,17 +146,13 @@ constexpr bool check_model() {
   static_assert(has_dt<M>::value, "proprio: the model must declare `static constexpr double dt` (PMI time step T in seconds, MATH.md §2)");
   static_assert(has_name<M>::value, "proprio: the model must declare `static constexpr const char* name`");
   static_assert(has_contact_case<M>::value, "proprio: the model must declare `static constexpr int contact_case`");
-  static_assert(A1_is<M, 2 * r, 2 * r>::value, "proprio: Model::A1() must return Eigen::Matrix<double, 2r, 2r> (MATH.md §4)");
-  static_assert(Af_is<M, 2 * r, q>::value, "proprio: Model::Af() must return Eigen::Matrix<double, 2r, q> (MATH.md §4)");
-  static_assert(Ap_is<M, 2 * r, p>::value, "proprio: Model::Ap() must return Eigen::Matrix<double, 2r, p> (MATH.md §4)");
-  static_assert(Mr_is<M, r, r>::value && Cr_is<M, r, r>::value && Kr_is<M, r, r>::value,
-                "proprio: Model::Mr(), Cr(), Kr() must return Eigen::Matrix<double, r, r> (MATH.md §3)");
-  static_assert(Brf_is<M, r, q>::value, "proprio: Model::Brf() must return Eigen::Matrix<double, r, q> (U_1^T A_e, MATH.md §9)");
-  static_assert(Brp_is<M, r, p>::value, "proprio: Model::Brp() must return Eigen::Matrix<double, r, p> (U_1^T B_p, MATH.md §9)");
-  static_assert(projection_gain_is<M, q, r>::value,
-                "proprio: Model::projection_gain() must return Eigen::Matrix<double, q, r> ((Phi^T Phi)^-1 Phi^T U_1, MATH.md §5)");
-  static_assert(U1_out_is<M, 3 * no, r>::value, "proprio: Model::U1_out() must return Eigen::Matrix<double, 3*outputs, r> (rows of U_1)");
-  static_assert(Phi_out_is<M, 3 * no, q>::value, "proprio: Model::Phi_out() must return Eigen::Matrix<double, 3*outputs, q> (rows of Phi = K^-1 A_e)");
+  constexpr int Z = 2 * r, R = r, Q = q, P = p, NO3 = 3 * no;
+#define PROPRIO_DETAIL_CHECK_MATRIX(name, rows, cols, rows_text, cols_text, doc)                     \
+  static_assert(name##_is<M, rows, cols>::value,                                                    \
+                "proprio: Model::" #name "() must return Eigen::Matrix<double, " rows_text ", " cols_text "> (" doc ")");
+  PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_CHECK_MATRIX)
+#undef PROPRIO_DETAIL_CHECK_MATRIX
+  (void)Z; (void)R; (void)Q; (void)P; (void)NO3;
   return true;
 }
 
@@ -159,15 +163,9 @@ template <int R, int Q, int P, int NO>
 struct ModelData {
   static constexpr int Z = times(2, R);
   static constexpr int NO3 = times(3, NO);
-  Mat<Z, Z> A1;
-  Mat<Z, Q> Af;
-  Mat<Z, P> Ap;
-  Mat<R, R> Mr, Cr, Kr;
-  Mat<R, Q> Brf;
-  Mat<R, P> Brp;
-  Mat<Q, R> projection_gain;
-  Mat<NO3, R> U1_out;
-  Mat<NO3, Q> Phi_out;
+#define PROPRIO_DETAIL_MEMBER(name, rows, cols, rows_text, cols_text, doc) Mat<rows, cols> name;
+  PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_MEMBER)
+#undef PROPRIO_DETAIL_MEMBER
   double dt = 0.0;
   int contact_case = 0;
 
@@ -187,9 +185,9 @@ struct ModelData {
                        projection_gain.cols() == r && U1_out.cols() == r &&
                        Phi_out.rows() == no3 && Phi_out.cols() == q;
     if (!sizes) return Status::size_mismatch;
-    const bool finite = A1.allFinite() && Af.allFinite() && Ap.allFinite() && Mr.allFinite() &&
-                        Cr.allFinite() && Kr.allFinite() && Brf.allFinite() && Brp.allFinite() &&
-                        projection_gain.allFinite() && U1_out.allFinite() && Phi_out.allFinite();
+#define PROPRIO_DETAIL_FINITE(name, rows, cols, rows_text, cols_text, doc) &&name.allFinite()
+    const bool finite = true PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_FINITE);
+#undef PROPRIO_DETAIL_FINITE
     if (!finite || !(dt > 0.0)) return Status::invalid_argument;
     return Status::ok;
   }
@@ -206,11 +204,9 @@ template <class M>
 ModelDataOf<M> model_data() {
   static_assert(check_model<M>(), "proprio: invalid model type");
   ModelDataOf<M> d;
-  d.A1 = M::A1(); d.Af = M::Af(); d.Ap = M::Ap();
-  d.Mr = M::Mr(); d.Cr = M::Cr(); d.Kr = M::Kr();
-  d.Brf = M::Brf(); d.Brp = M::Brp();
-  d.projection_gain = M::projection_gain();
-  d.U1_out = M::U1_out(); d.Phi_out = M::Phi_out();
+#define PROPRIO_DETAIL_COPY(name, rows, cols, rows_text, cols_text, doc) d.name = M::name();
+  PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_COPY)
+#undef PROPRIO_DETAIL_COPY
   d.dt = static_cast<double>(M::dt);
   d.contact_case = static_cast<int>(M::contact_case);
   return d;
@@ -220,9 +216,10 @@ ModelDataOf<M> model_data() {
 template <int R, int Q, int P, int NO>
 DynamicModel to_dynamic(const ModelData<R, Q, P, NO>& m) {
   DynamicModel d;
-  d.A1 = m.A1; d.Af = m.Af; d.Ap = m.Ap; d.Mr = m.Mr; d.Cr = m.Cr; d.Kr = m.Kr;
-  d.Brf = m.Brf; d.Brp = m.Brp; d.projection_gain = m.projection_gain;
-  d.U1_out = m.U1_out; d.Phi_out = m.Phi_out; d.dt = m.dt; d.contact_case = m.contact_case;
+#define PROPRIO_DETAIL_COPY(name, rows, cols, rows_text, cols_text, doc) d.name = m.name;
+  PROPRIO_MODEL_MATRICES(PROPRIO_DETAIL_COPY)
+#undef PROPRIO_DETAIL_COPY
+  d.dt = m.dt; d.contact_case = m.contact_case;
   return d;
 }
 
