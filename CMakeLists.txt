@@ -5,6 +5,8 @@ project(proprio VERSION 0.1.0 DESCRIPTION "Real-time shape and contact-force est
 #   proprio::proprio  - INTERFACE, header-only, Eigen only: the online side (include/proprio/).
 #   proprio_codegen   - the offline toolchain (codegen/): meshing, FEM, reduction, code generation,
 #                       simulation, and the `proprio` command-line program. May allocate and throw.
+# and where they meet, examples/demo/: the `proprio-demo` program, the generated robots' estimators
+# against the toolchain's full-order ground truth.
 option(PROPRIO_BUILD_CODEGEN "Build the offline toolchain and the proprio program" ON)
 option(PROPRIO_BUILD_TESTS "Build the tests" ON)
 option(PROPRIO_BUILD_BENCH "Build the Google Benchmark programs" ON)
@@ -41,6 +43,7 @@ target_compile_options(proprio_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # ---- offline side ----------------------------------------------------------------------------
 if(PROPRIO_BUILD_CODEGEN)
   add_subdirectory(codegen)
+  add_subdirectory(examples/demo)
 endif()
 
 if(PROPRIO_BUILD_TESTS)

@@ -22,8 +22,6 @@ file(GLOB PROPRIO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/
 if(PROPRIO_CLI_SOURCES)
   add_executable(proprio_cli ${PROPRIO_CLI_SOURCES})
   set_target_properties(proprio_cli PROPERTIES OUTPUT_NAME proprio RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-  # proprio::proprio: the online headers and the committed generated robots, which `proprio demo` runs
-  target_link_libraries(proprio_cli PRIVATE proprio_codegen proprio::proprio proprio_warnings CLI11::CLI11)
-  target_compile_definitions(proprio_cli PRIVATE PROPRIO_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/examples/robots")
+  target_link_libraries(proprio_cli PRIVATE proprio_codegen proprio_warnings CLI11::CLI11)
   install(TARGETS proprio_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/progress.hpp"
 #include "proprio/codegen/robot.hpp"
 
 namespace proprio::cli {
@@ -20,10 +21,9 @@ void add_simulate_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
-void add_demo_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 
-/// Robot file -> mesh -> clamped FEM model, with progress on stderr.
+/// codegen::load_model with its stages on the progress line (cleared at the end).
 codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out = nullptr);
 
 /// "x,y,z" -> vector; throws codegen::Error naming `what` on a malformed value.
@@ -34,7 +34,6 @@ std::pair<std::string, std::string> split_assignment(const std::string& text, co
 nlohmann::json to_json(const Eigen::VectorXd& v);
 nlohmann::json to_json(const Eigen::Vector3d& v);
 
-/// One line of progress on stderr (only when stderr is a terminal).
-void progress(const std::string& message);
+using codegen::show_progress;
 
 }  // namespace proprio::cli

@@ -1,29 +1,13 @@
-#include <unistd.h>
-
-#include <cstdio>
-#include <iostream>
 #include <sstream>
 
 #include "cli.hpp"
 #include "proprio/codegen/error.hpp"
-#include "proprio/codegen/mesh.hpp"
 
 namespace proprio::cli {
 
-void progress(const std::string& message) {
-  static const bool tty = isatty(fileno(stderr)) != 0;
-  if (tty) std::cerr << "\r\033[2K" << message << std::flush;
-}
-
 codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out) {
-  progress("reading " + robot_file);
-  codegen::RobotSpec robot = codegen::load_robot(robot_file);
-  progress("meshing " + robot.name);
-  const codegen::Mesh mesh = codegen::make_mesh(robot);
-  progress("assembling " + robot.name + " (" + std::to_string(mesh.node_count()) + " nodes)");
-  codegen::FemModel model = codegen::assemble(robot, mesh);
-  progress("");
-  if (robot_out) *robot_out = std::move(robot);
+  codegen::FemModel model = codegen::load_model(robot_file, robot_out, show_progress);
+  show_progress("");
   return model;
 }
 

@@ -44,11 +44,11 @@ void add_generate_command(CLI::App& app) {
     options.full_shape = !*no_full;
     options.lambda = *lambda;
     options.progress = [](std::string_view stage, double fraction) {
-      progress(std::string(stage) + (fraction > 0 && fraction < 1 ? " " + std::to_string(static_cast<int>(100 * fraction)) + "%" : ""));
+      show_progress(std::string(stage) + (fraction > 0 && fraction < 1 ? " " + std::to_string(static_cast<int>(100 * fraction)) + "%" : ""));
     };
     const codegen::GeneratedRobot g = codegen::generate(*robot_file, options);
     const std::vector<codegen::EmittedFile> files = codegen::emit_headers(g, options.full_shape);
-    progress("");
+    show_progress("");
     if (*check) {
       bool current = true;
       for (const auto& f : files) {

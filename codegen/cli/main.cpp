@@ -15,7 +15,6 @@ int main(int argc, char** argv) {
   proprio::cli::add_export_command(app);
   proprio::cli::add_reduce_command(app);
   proprio::cli::add_place_command(app);
-  proprio::cli::add_demo_command(app);
   proprio::cli::add_generate_command(app);
   try {
     app.parse(argc, argv);

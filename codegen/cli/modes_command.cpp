@@ -16,9 +16,9 @@ void add_modes_command(CLI::App& app) {
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     const codegen::FemModel model = load_model(*robot_file);
-    progress("computing " + std::to_string(*count) + " modes");
+    show_progress("computing " + std::to_string(*count) + " modes");
     const codegen::Modes modes = codegen::lowest_modes(model.K, model.M, *count);
-    progress("");
+    show_progress("");
     const Eigen::VectorXd f = modes.frequencies_hz();
     if (*json) {
       std::cout << nlohmann::json{{"frequencies_hz", to_json(f)}}.dump(2) << "\n";

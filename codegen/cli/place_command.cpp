@@ -63,15 +63,15 @@ void add_place_command(CLI::App& app) {
     codegen::RobotReductionOptions options = codegen::robot_reduction_options(robot);
     options.cases = *cases;
     options.compute_errors = false;
-    progress("reducing " + robot.name);
+    show_progress("reducing " + robot.name);
     const codegen::ReductionResult reduced = codegen::reduce_robot(model, options);
     std::vector<codegen::PlacementCase> placement_cases;
     for (const auto& m : reduced.models) placement_cases.push_back({m.U1, codegen::discretize(m).A1});
     const auto sites = *candidates == "surface" ? codegen::surface_candidates(model, *max_candidates)
                                                 : read_candidates(*candidates);
-    progress("placing " + std::to_string(*count) + " IMUs among " + std::to_string(sites.size()) + " candidates");
+    show_progress("placing " + std::to_string(*count) + " IMUs among " + std::to_string(sites.size()) + " candidates");
     const codegen::Placement placed = codegen::place_imus(model, placement_cases, *count, sites);
-    progress("");
+    show_progress("");
     nlohmann::json alternatives = nlohmann::json::array();
     for (const auto& [alt, sigma] : placed.alternatives)
       alternatives.push_back({{"sites", sites_json(alt)}, {"sigma_min", sigma}});

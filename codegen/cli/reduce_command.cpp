@@ -38,9 +38,9 @@ void add_reduce_command(CLI::App& app) {
     options.compute_errors = !*no_errors;
     const codegen::ReductionResult result = codegen::reduce_robot(
         model, options, [](std::string_view stage, double fraction) {
-          progress(std::string(stage) + " " + std::to_string(static_cast<int>(100 * fraction)) + "%");
+          show_progress(std::string(stage) + " " + std::to_string(static_cast<int>(100 * fraction)) + "%");
         });
-    progress("");
+    show_progress("");
     const std::string file = out->empty() ? robot.name + ".reduction.json" : *out;
     codegen::write_reduction_file(file, codegen::make_reduction_file(result, model));
     if (*json) {

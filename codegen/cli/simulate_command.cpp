@@ -31,9 +31,9 @@ void add_simulate_command(CLI::App& app) {
     codegen::RobotSpec robot;
     const codegen::FemModel model = load_model(*robot_file, &robot);
     req->inputs.switch_period = *moving;
-    progress("simulating " + robot.name);
+    show_progress("simulating " + robot.name);
     const codegen::SimulateSummary s = codegen::simulate_to_directory(robot, model, *req, *out);
-    progress("");
+    show_progress("");
     nlohmann::json files = nlohmann::json::array();
     for (const auto& f : s.files) files.push_back(f.string());
     const nlohmann::json j = {{"robot", robot.name}, {"dir", s.dir.string()}, {"n", s.n}, {"steps", s.steps},

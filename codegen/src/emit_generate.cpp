@@ -76,6 +76,8 @@ std::string hex64(std::uint64_t v) {
   return s;
 }
 
+std::string hash_text(std::string_view bytes) { return "fnv1a64:" + hex64(fnv1a64(bytes)); }
+
 void require_finite(const Eigen::MatrixXd& m, const std::string& what) {
   if (!m.allFinite()) throw GenerateError(what + " has non-finite entries; nothing was generated");
 }
@@ -214,6 +216,8 @@ std::uint64_t fnv1a64(std::string_view bytes) {
   return h;
 }
 
+std::string source_hash(const std::filesystem::path& robot_file) { return hash_text(read_bytes(robot_file)); }
+
 // Documented in emit.hpp (MATH.md §7).
 void restrict_to_observable_forces(GeneratedCase& c, bool rates) {
   const Eigen::Index qc = c.model.force_inputs;
@@ -237,12 +241,8 @@ void restrict_to_observable_forces(GeneratedCase& c, bool rates) {
 
 GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options) {
   const std::string bytes = read_bytes(robot_file);
-  report(options, "reading " + robot_file.filename().string(), 0.0);
-  const RobotSpec robot = load_robot(robot_file);
-  report(options, "meshing " + robot.name, 0.0);
-  const Mesh mesh = make_mesh(robot);
-  report(options, "assembling " + robot.name, 0.0);
-  const FemModel model = assemble(robot, mesh);
+  RobotSpec robot;
+  const FemModel model = load_model(robot_file, &robot, [&](const std::string& stage) { report(options, stage, 0.0); });
   GeneratedRobot g = generate(robot, model, bytes, options);
   g.source_name = robot_file.filename().string();
   return g;
@@ -253,7 +253,7 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   GeneratedRobot g;
   g.robot = robot;
   g.source_name = robot.source.empty() ? robot.name + ".yaml" : robot.source.filename().string();
-  g.source_hash = "fnv1a64:" + hex64(fnv1a64(source_bytes));
+  g.source_hash = hash_text(source_bytes);
   g.n = model.n();
   g.noise = options.noise;
   g.nodes = model.mesh.nodes;

@@ -202,6 +202,21 @@ FemModel assemble(const RobotSpec& robot, const Mesh& mesh) {
   return model;
 }
 
+FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out,
+                    const std::function<void(const std::string&)>& stage) {
+  const auto tell = [&](const std::string& what) {
+    if (stage) stage(what);
+  };
+  tell("reading " + robot_file.string());
+  RobotSpec robot = load_robot(robot_file);
+  tell("meshing " + robot.name);
+  const Mesh mesh = make_mesh(robot);
+  tell("assembling " + robot.name + " (" + std::to_string(mesh.node_count()) + " nodes)");
+  FemModel model = assemble(robot, mesh);
+  if (robot_out) *robot_out = std::move(robot);
+  return model;
+}
+
 int FemModel::contact_index(const std::string& name) const {
   std::vector<std::string> names;
   for (std::size_t i = 0; i < contacts.size(); ++i) {

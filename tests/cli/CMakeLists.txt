@@ -7,15 +7,18 @@ if(TARGET proprio_cli)
     PROPRIO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/codegen/data"
     PROPRIO_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   add_dependencies(cli_test proprio_cli)
+endif()
 
-  # `proprio demo --quick` (issue 6, docs/demo.md): the generated estimators against the ground truth.
+if(TARGET proprio-demo)
+  # `proprio-demo --quick` (issue 6, docs/demo.md): the generated estimators against the ground truth.
   # One run of the program (a ctest fixture), then the checks on what it wrote.
+  find_package(nlohmann_json 3 REQUIRED)
   set(demo_dir ${CMAKE_CURRENT_BINARY_DIR}/demo-quick)
-  add_test(NAME demo.quick_run COMMAND proprio_cli demo --quick --out ${demo_dir})
+  add_test(NAME demo.quick_run COMMAND proprio-demo --quick --out ${demo_dir})
   set_tests_properties(demo.quick_run PROPERTIES LABELS demo TIMEOUT 600 FIXTURES_SETUP demo_quick)
   add_executable(demo_test demo_test.cpp)
   target_link_libraries(demo_test PRIVATE GTest::gtest GTest::gtest_main proprio_warnings nlohmann_json::nlohmann_json)
   target_compile_definitions(demo_test PRIVATE PROPRIO_DEMO_DIR="${demo_dir}")
-  add_dependencies(demo_test proprio_cli)
+  add_dependencies(demo_test proprio-demo)
   gtest_discover_tests(demo_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demo FIXTURES_REQUIRED demo_quick)
 endif()

@@ -1,4 +1,4 @@
-// `proprio demo --quick` end to end (issue 6): the generated fixed-size estimators against the
+// `proprio-demo --quick` end to end (issue 6): the generated fixed-size estimators against the
 // full-order ground truth on the built-in robots. The bounds are loose enough for a 1 s record
 // yet far below what a broken estimator gives: with the Kalman measurement update off, or the
 // wrong contact case, the relative errors are of order 1 (docs/demo.md, "What the test checks").
@@ -27,7 +27,7 @@ constexpr double kMovingForceBound = 0.3;
 constexpr double kPneuNetShapeBound = 0.10;
 constexpr double kPneuNetForceBound = 0.3;
 
-// What `proprio demo --quick --out PROPRIO_DEMO_DIR` wrote (the ctest fixture demo.quick_run,
+// What `proprio-demo --quick --out PROPRIO_DEMO_DIR` wrote (the ctest fixture demo.quick_run,
 // which also fails if the program exits non-zero).
 struct Demo {
   nlohmann::json summary;

@@ -165,6 +165,10 @@ std::string generation_report_json(const GeneratedRobot& robot, int indent = 2);
 
 /// FNV-1a, 64 bit, of a byte string (the source hash of the banner).
 std::uint64_t fnv1a64(std::string_view bytes);
+/// The source hash of a robot file as the generated headers carry it (info::source_hash):
+/// "fnv1a64:" and 16 hex digits of fnv1a64 of the file's bytes. Throws GenerateError if the file
+/// cannot be read.
+std::string source_hash(const std::filesystem::path& robot_file);
 
 /// Numerical comparison of two generated texts: they must have the same tokens, except that
 /// numbers may differ by at most `relative_tolerance` * max(|a|, |b|, `absolute_floor`).

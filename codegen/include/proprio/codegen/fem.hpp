@@ -4,6 +4,8 @@
 // chamber pressure load matrices B_p. Sparse storage, column-major, symmetric matrices stored full.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -67,6 +69,12 @@ UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material)
 /// Assemble the clamped model of a robot on a mesh. Throws ModelError (no clamped node, a region
 /// that selects nothing, ...).
 FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
+
+/// Robot file -> mesh -> clamped FEM model (load_robot, make_mesh, assemble). `stage`, if given,
+/// is told what is being done before each step ("reading FILE", "meshing NAME", ...). The robot
+/// spec is stored in `robot_out` when not null.
+FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out = nullptr,
+                    const std::function<void(const std::string&)>& stage = {});
 
 /// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
 /// (shape functions of the element containing the point, found through the inverse of its

@@ -1,4 +1,4 @@
-// `proprio demo`, bar moving-contact study (MATH.md §8, beyond the thesis): a sustained press moves
+// proprio-demo, bar moving-contact study (MATH.md §8, beyond the thesis): a sustained press moves
 // abruptly between segments; the MovingContactEstimator over the 10 generated cases
 // (include/proprio/moving_contact.hpp, docs/math.md §8b) identifies the segment and estimates the
 // force and shape. The SwitchingEstimator bank over the 10 static estimators (identify mode) runs
@@ -13,7 +13,7 @@
 #include <limits>
 #include <type_traits>
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 namespace {
 
 template <class Model, class Sensors>
@@ -295,4 +295,4 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   return res;
 }
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

@@ -1,4 +1,4 @@
-// `proprio demo`, bar studies (thesis §4.1), shared between demo_bar.cpp (the static estimator on
+// proprio-demo, bar studies (thesis §4.1), shared between demo_bar.cpp (the static estimator on
 // one segment) and demo_bar_moving.cpp (the contact moving between segments; the 10-case bank is
 // in its own translation unit because it is the slowest code of the program to compile).
 #pragma once
@@ -7,7 +7,7 @@
 #include "demo_estimation.hpp"
 #include "proprio/robots/bar/bar.hpp"
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 
 namespace bar = proprio::robots::bar;
 
@@ -47,4 +47,4 @@ codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, dou
 StudyResult bar_static_study(const RobotRun& run, const Settings& s);
 StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, const std::vector<int>& schedule, double period);
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

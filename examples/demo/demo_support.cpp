@@ -1,4 +1,4 @@
-// The offline half of `proprio demo`: robot runs, ground truth, metrics, figures, VTU series.
+// The offline half of proprio-demo: robot runs, ground truth, metrics, figures, VTU series.
 // The metrics are defined in docs/demo.md; each is computed from the run.
 #include <Eigen/CholmodSupport>
 #include <algorithm>
@@ -9,44 +9,25 @@
 #include <iomanip>
 #include <sstream>
 
-#include "cli.hpp"
 #include "demo.hpp"
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/vtu.hpp"
 
-namespace proprio::cli::demo {
-
-namespace {
-
-std::string read_bytes(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw codegen::Error("cannot read robot file " + file.string());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string hex64(std::uint64_t v) {
-  std::ostringstream s;
-  s << std::hex << std::setw(16) << std::setfill('0') << v;
-  return s.str();
-}
-
-}  // namespace
+namespace proprio::demo {
 
 RobotRun load_robot_run(const std::filesystem::path& file, const std::vector<std::string>& cases) {
   RobotRun run;
   run.file = file;
-  run.model = load_model(file.string(), &run.spec);
-  run.source_hash = "fnv1a64:" + hex64(codegen::fnv1a64(read_bytes(file)));
+  run.model = codegen::load_model(file, &run.spec, codegen::show_progress);
+  run.source_hash = codegen::source_hash(file);
   codegen::RobotReductionOptions options = codegen::robot_reduction_options(run.spec);
   options.cases = cases;
   options.compute_errors = false;  // `proprio reduce` reports them; the demo measures the estimators
   const codegen::ReductionResult reduced = codegen::reduce_robot(run.model, options, [&](std::string_view stage, double x) {
-    progress(run.spec.name + ": " + std::string(stage) + " " + std::to_string(static_cast<int>(100 * x)) + "%");
+    codegen::show_progress(run.spec.name + ": " + std::string(stage) + " " + std::to_string(static_cast<int>(100 * x)) + "%");
   });
-  progress(run.spec.name + ": disturbance spaces K^-1 A_e");
+  codegen::show_progress(run.spec.name + ": disturbance spaces K^-1 A_e");
   Eigen::CholmodSupernodalLLT<codegen::SparseMatrix> K(run.model.K);
   if (K.info() != Eigen::Success) throw codegen::Error(run.spec.name + ": K is not positive definite (is the model clamped?)");
   for (const auto& m : reduced.models) {
@@ -54,7 +35,7 @@ RobotRun load_robot_run(const std::filesystem::path& file, const std::vector<std
     const Eigen::MatrixXd Ae(run.model.contacts.at(static_cast<std::size_t>(run.model.contact_index(m.name))).A_e);
     run.Phi[m.name] = K.solve(Ae);
   }
-  progress("");
+  codegen::show_progress("");
   return run;
 }
 
@@ -311,4 +292,4 @@ std::filesystem::path ShapeSeries::finish() {
   return pvd;
 }
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

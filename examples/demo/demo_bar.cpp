@@ -1,16 +1,15 @@
-// `proprio demo`, bar studies (thesis §4.1): the static estimator of MATH.md §5 on one contact
+// proprio-demo, bar studies (thesis §4.1): the static estimator of MATH.md §5 on one contact
 // segment (demo_bar_moving.cpp: the contact moving between segments).
 // The estimators are the committed generated types proprio::robots::bar::seg<k>.
 #include <iostream>
 
-#include "cli.hpp"
 #include "demo_bar.hpp"
 
 #ifndef PROPRIO_ROBOTS_DIR
 #error "PROPRIO_ROBOTS_DIR must name the folder of the built-in robot files"
 #endif
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 namespace {
 using StaticEstimator = Estimator<StudyCase, StudySensors, NoiseFor<StudyCase, StudySensors>, strategies::StaticLeastSquares>;
 }  // namespace
@@ -174,12 +173,12 @@ std::vector<StudyResult> run_bar_studies(const Settings& s) {
   check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, StudyCase::U1_out(),
                              output_nodes<bar::info>());
   std::vector<StudyResult> out;
-  progress("bar: static estimator study");
+  codegen::show_progress("bar: static estimator study");
   out.push_back(bar_static_study(run, s));
-  progress("bar: moving-contact study");
+  codegen::show_progress("bar: moving-contact study");
   out.push_back(bar_moving_contact_study(run, s, schedule, period));
-  progress("");
+  codegen::show_progress("");
   return out;
 }
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

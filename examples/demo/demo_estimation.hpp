@@ -1,5 +1,5 @@
 #pragma once
-// The estimation half of `proprio demo`, templated on the generated model and sensor-set types:
+// The estimation half of proprio-demo, templated on the generated model and sensor-set types:
 // synthetic raw IMU samples -> the online raw-IMU helper (include/proprio/imu.hpp) -> the
 // measurement vector y of the generated sensor set -> the generated fixed-size Estimator.
 // This is the code path of a robot's real-time loop; only the ground truth around it is offline.
@@ -15,7 +15,7 @@
 #include "demo.hpp"
 #include "proprio/proprio.hpp"
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 
 /// Raw IMU samples (MPU-9250-like, codegen::ImuSynthesizer) of the plates of a generated robot,
 /// turned into the sensor set's y by one proprio::ImuPlateTracker per IMU.
@@ -196,4 +196,4 @@ double timed_ns(F&& f) {
   return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

@@ -1,4 +1,4 @@
-// `proprio demo`, PneuNet study (thesis §4.2): random chamber pressures and a random tip contact
+// proprio-demo, PneuNet study (thesis §4.2): random chamber pressures and a random tip contact
 // force; pressure-sensor and IMU readings with noise; the augmented-state Kalman filter of
 // MATH.md §4 estimating shape and tip force together, and the momentum observer of §9 for
 // comparison (thesis Fig. 4.8). The estimators are the committed generated type
@@ -6,7 +6,6 @@
 #include <iostream>
 #include <map>
 
-#include "cli.hpp"
 #include "demo_estimation.hpp"
 #include "proprio/robots/pneunet/pneunet.hpp"
 
@@ -14,7 +13,7 @@
 #error "PROPRIO_ROBOTS_DIR must name the folder of the built-in robot files"
 #endif
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 namespace {
 
 namespace pn = proprio::robots::pneunet;
@@ -50,7 +49,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "pneunet.yaml", {Model::name});
   check_generated_is_current(run, pn::info::source_hash, pn::info::n, Model::name, Model::U1_out(),
                              output_nodes<pn::info>());
-  progress("pneunet: Kalman filter and momentum observer study");
+  codegen::show_progress("pneunet: Kalman filter and momentum observer study");
   const double duration = s.quick ? 1.0 : 6.0;
   codegen::RandomInputOptions o;
   o.duration = duration;
@@ -345,8 +344,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   md << "\n";
   res.summary = j;
   res.report = md.str();
-  progress("");
+  codegen::show_progress("");
   return {res};
 }
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo

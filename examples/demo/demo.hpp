@@ -1,9 +1,11 @@
 #pragma once
-// `proprio demo` (issue 6): the thesis's simulation studies run end to end on the built-in robots.
+// proprio-demo (issue 6): the thesis's simulation studies run end to end on the built-in robots.
 // Offline side (may allocate and throw): full-order PMI ground truth, synthetic IMU and pressure
 // readings, metrics, figures, report. The estimators that run in the loop are the committed
 // generated fixed-size types (generated/proprio/robots/<robot>/), driven exactly as a robot's
-// real-time loop would drive them; demo_bar.cpp and demo_pneunet.cpp instantiate them.
+// real-time loop would drive them; demo_bar.cpp and demo_pneunet.cpp instantiate them. This is a
+// program of its own, apart from the `proprio` tool, so that the generator does not depend on
+// its own output.
 // Definitions of every reported number: docs/demo.md.
 #include <Eigen/Core>
 #include <array>
@@ -16,13 +18,14 @@
 
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/imu_synthesis.hpp"
+#include "proprio/codegen/progress.hpp"
 #include "proprio/codegen/reduce.hpp"
 #include "proprio/codegen/robot.hpp"
 #include "proprio/codegen/sensors.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "proprio/codegen/vtu.hpp"
 
-namespace proprio::cli::demo {
+namespace proprio::demo {
 
 struct Settings {
   std::filesystem::path out;
@@ -141,4 +144,4 @@ struct StudyResult {
 std::vector<StudyResult> run_bar_studies(const Settings& settings);
 std::vector<StudyResult> run_pneunet_studies(const Settings& settings);
 
-}  // namespace proprio::cli::demo
+}  // namespace proprio::demo
