@@ -1,6 +1,11 @@
-# The offline toolchain. Sources are picked up by glob so that each module (robot, mesh, fem,
-# simulate, reduce, sensors, emit) is one header in include/proprio/codegen/ and one or more
-# .cpp files in src/, with no central list to edit.
+# The offline toolchain, one folder per module under src/: robot (robot files), mesh (gmsh,
+# selections, quality), fem (assembly, loads, point location, natural modes), reduce (balanced
+# reduction, errors, the reduction file), sensors (IMU plates, placement, IMU synthesis), simulate
+# (full-order PMI, inputs, runs), emit (generated headers), io (Matrix Market, VTU, number text,
+# progress line). A module's public headers are in include/proprio/codegen/ (their names as
+# before), its private headers next to its sources; a private header of another module is
+# included by its folder ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp):
+# no central list to edit.
 find_package(CHOLMOD REQUIRED)
 find_package(Gmsh REQUIRED)
 find_package(Spectra REQUIRED)
@@ -8,10 +13,10 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
-file(GLOB PROPRIO_CODEGEN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB PROPRIO_CODEGEN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(proprio_codegen STATIC ${PROPRIO_CODEGEN_SOURCES})
 add_library(proprio::codegen ALIAS proprio_codegen)
-target_include_directories(proprio_codegen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(proprio_codegen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(proprio_codegen PUBLIC cxx_std_20)
 target_link_libraries(proprio_codegen
   PUBLIC proprio::proprio Eigen3::Eigen CHOLMOD::CHOLMOD nlohmann_json::nlohmann_json

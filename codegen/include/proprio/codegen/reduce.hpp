@@ -161,7 +161,7 @@ class ReductionWorkspace {
   ReductionWorkspace& operator=(const ReductionWorkspace&) = delete;
   const std::vector<PhaseTime>& phases() const;
   int modes_computed() const;  ///< modes held (n after the dense route)
-  struct Impl;                 ///< defined in codegen/src/reduce_detail.hpp
+  struct Impl;                 ///< defined in codegen/src/reduce/reduce_detail.hpp
   Impl& impl() { return *impl_; }
 
  private:

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "proprio/codegen/error.hpp"
-#include "reduce_cholmod.hpp"
+#include "reduce/reduce_cholmod.hpp"
 
 namespace proprio::codegen {
 

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "number_text.hpp"
+#include "io/number_text.hpp"
 #include "proprio/codegen/emit.hpp"
 
 namespace proprio::codegen {

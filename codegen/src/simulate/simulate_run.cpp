@@ -8,7 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "number_text.hpp"
+#include "io/number_text.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "proprio/codegen/vtu.hpp"
