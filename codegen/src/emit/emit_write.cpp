@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "number_text.hpp"
+#include "io/number_text.hpp"
 #include "proprio/codegen/emit.hpp"
 #include "proprio/model.hpp"
 
