@@ -1,5 +1,6 @@
 // proprio online side, internal: the two construction-time decompositions beyond dense.hpp's
-// Cholesky, on Eigen::MatrixXd only (dense.hpp says why dynamic sizes): the thin SVD and an LU.
+// Cholesky, on Eigen::MatrixXd only (dense.hpp says why dynamic sizes): the thin SVD (and the
+// pseudo-inverse from it) and an LU.
 // Apart from dense.hpp so that only the translation units that construct a strategy using them
 // parse and instantiate Eigen/SVD and Eigen/LU.
 #pragma once
@@ -36,6 +37,15 @@ ThinSvd thin_svd(const MatrixXd& A) {
   const Eigen::JacobiSVD<MatrixXd, Eigen::NoQRPreconditioner> svd(sq, Eigen::ComputeFullU | Eigen::ComputeFullV);
   return ThinSvd{svd.matrixU().topLeftCorner(m, k), svd.matrixV().topLeftCorner(n, k), svd.singularValues().head(k),
                  std::min(svd.rank(), k)};
+}
+
+/// Moore-Penrose pseudo-inverse, singular values below the rank threshold of thin_svd() dropped.
+template <int = 0>
+MatrixXd pseudo_inverse(const MatrixXd& A, Eigen::Index* rank = nullptr) {
+  const ThinSvd d = thin_svd(A);
+  if (rank != nullptr) *rank = d.rank;
+  const Eigen::Index k = d.rank;
+  return d.V.leftCols(k) * d.s.head(k).cwiseInverse().asDiagonal() * d.U.leftCols(k).transpose();
 }
 
 /// B <- A^-1 B for a square A (LU with partial pivoting; the DARE's (I + G X)^-1).

@@ -20,6 +20,7 @@
 
 #include "proprio/detail/common.hpp"
 #include "proprio/detail/dense.hpp"
+#include "proprio/detail/dense_decompositions.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -54,7 +55,7 @@ class MomentumObserverCore {
     r_ = m.r(); q_ = m.q(); p_ = m.p(); dt_ = m.dt; rates_ = s.rates;
     Mr_ = m.Mr; Cr_ = m.Cr; Kr_ = m.Kr; Brp_ = m.Brp; U1_out_ = m.U1_out;
     Eigen::Index rank = 0;
-    Bpinv_ = dense::pseudo_inverse(m.Brf, &rank);  // construction time (detail/dense.hpp)
+    Bpinv_ = dense::pseudo_inverse(m.Brf, &rank);  // construction time (detail/dense_decompositions.hpp)
     rank_ = static_cast<int>(rank);
     pm_.resize(r_); avg_.resize(r_); pm0_.resize(r_); S_.resize(r_); rho_.resize(r_); tmp_.resize(r_);
     xi_prev_.resize(r_); xid_prev_.resize(r_); xid_.resize(r_);
