@@ -3,11 +3,11 @@
 // two r = 6 cases, scheduled mode, stepping case 1) against Direct/Fixed/r:6/imus:2 (the same
 // case's estimator stepped directly): the switching overhead is the dispatch on the active case.
 #include "bench_common.hpp"
+#include "proprio/strategies/augmented_kalman.hpp"
 
 PROPRIO_BENCH_GRID(proprio::strategies::AugmentedKalman, "AugmentedKalman");
 
 #ifndef PROPRIO_BENCH_FIXED_R  // the program's own translation unit (bench_common.hpp)
-#include "proprio/strategies/augmented_kalman.hpp"
 #include "proprio/switching.hpp"
 
 namespace {

@@ -429,41 +429,23 @@ std::vector<EmittedFile> emit_estimators(const GeneratedRobot& g, const std::vec
            ns + "::" + cn + "_sensors>, proprio::strategies::" + r.s->name + ">";
   };
   std::string h = banner(g, hpp_path, "the estimators compiled once in the estimators library (estimators.cpp)");
-  h += "#pragma once
-
-#include "proprio/estimator.hpp"
-";
+  h += "#pragma once\n\n#include \"proprio/estimator.hpp\"\n";
   for (const StrategyInfo& k : kStrategies) {
     bool used = false;
     for (const Resolved& r : list) used = used || r.s == &k;
-    if (used) h += "#include "" + std::string(k.header) + ""
-";
+    if (used) h += "#include \"" + std::string(k.header) + "\"\n";
   }
-  h += "#include "" + header_path(g, g.robot.name + ".hpp") + ""
-
-";
-  h += "namespace " + ns + " {
-
-";
+  h += "#include \"" + header_path(g, g.robot.name + ".hpp") + "\"\n\n";
+  h += "namespace " + ns + " {\n\n";
   for (const Resolved& r : list)
-    h += "/// Case '" + r.c->model.name + "' with " + r.s->name + ".
-using " + r.c->model.name + "_" + snake_case(r.s->name) +
-         " = " + type_of(r) + ";
-";
-  h += "
-}  // namespace " + ns + "
-
-";
-  h += "// Compiled in estimators.cpp: a translation unit that includes this header instantiates none of them.
-";
-  for (const Resolved& r : list) h += "extern template class " + type_of(r) + ";
-";
+    h += "/// Case '" + r.c->model.name + "' with " + r.s->name + ".\nusing " + r.c->model.name + "_" + snake_case(r.s->name) +
+         " = " + type_of(r) + ";\n";
+  h += "\n}  // namespace " + ns + "\n\n";
+  h += "// Compiled in estimators.cpp: a translation unit that includes this header instantiates none of them.\n";
+  for (const Resolved& r : list) h += "extern template class " + type_of(r) + ";\n";
   std::string c = banner(g, cpp_path, "explicit instantiations of the estimators declared in estimators.hpp");
-  c += "#include "" + hpp_path + ""
-
-";
-  for (const Resolved& r : list) c += "template class " + type_of(r) + ";
-";
+  c += "#include \"" + hpp_path + "\"\n\n";
+  for (const Resolved& r : list) c += "template class " + type_of(r) + ";\n";
   return {{hpp_path, h}, {cpp_path, c}};
 }
 
