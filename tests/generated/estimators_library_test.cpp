@@ -5,6 +5,7 @@
 // alike), and estimators_library_is_linked_not_compiled checks the object file itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "proprio/dynamic.hpp"
@@ -32,18 +33,23 @@ void expect_same_as_dynamic() {
   proprio::DynamicEstimator<Strategy> dynamic(proprio::to_dynamic(proprio::model_data<M>()),
                                               proprio::to_dynamic(proprio::sensor_data<S>()), dn);
   ASSERT_EQ(dynamic.status(), proprio::Status::ok);
-  // a static load seen through the full model's static response, slowly varying
+  // a static load seen through the full model's static response, ramped in and slowly varying
   typename Fixed::Measurement y = Fixed::Measurement::Zero();
   double largest = 0.0;
+  int ok = 0;
   for (int k = 0; k < 300; ++k) {
-    const Eigen::Vector3d f(0.2 * std::sin(0.01 * k), -0.1, 0.3 * std::cos(0.02 * k));
+    const double ramp = std::min(1.0, k / 100.0);
+    const Eigen::Vector3d f = ramp * Eigen::Vector3d(0.2 * std::sin(0.01 * k), -0.1, 0.3 * std::cos(0.02 * k));
     y.tail(6 * S::imus) = S::static_response() * f;
-    ASSERT_EQ(fixed.step(y), proprio::Status::ok) << "sample " << k;
-    ASSERT_EQ(dynamic.step(y), proprio::Status::ok) << "sample " << k;
+    const proprio::Status a = fixed.step(y), b = dynamic.step(y);
+    ASSERT_EQ(a, b) << "sample " << k;  // the same decisions (update, gate) as the same numbers
+    ASSERT_TRUE(a == proprio::Status::ok || a == proprio::Status::outlier_rejected) << "sample " << k;
+    ok += a == proprio::Status::ok;
     largest = std::max(largest, fixed.force().norm());
     ASSERT_LE((fixed.force() - dynamic.force()).norm(), 1e-9 * (1.0 + dynamic.force().norm())) << "sample " << k;
     ASSERT_LE((fixed.xi() - dynamic.xi()).norm(), 1e-9 * (1.0 + dynamic.xi().norm())) << "sample " << k;
   }
+  EXPECT_GT(ok, 100);        // updates happened (the gate rejects part of the ramp: the same samples in both)
   EXPECT_GT(largest, 1e-3);  // the load was seen
 }
 
