@@ -86,7 +86,6 @@ class Estimator {
     return update(y, Pressures{}, mask);
   }
 
-
   void reset() noexcept { core_.reset(); }
 
   decltype(auto) xi() const noexcept { return core_.xi(); }

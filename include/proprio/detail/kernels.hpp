@@ -341,7 +341,7 @@ EIGEN_ALWAYS_INLINE void product_kernel(ColumnsView<R, C> dst, ConstColumnsView<
 /// as axpys of whole columns of a (fixed-length vector operations: every coefficient of b is
 /// broadcast once, the column stays in registers). Dynamic sizes run the same axpys in place.
 /// dst and `a` must be stored by columns (not transposed views), b any expression with direct
-/// access (a transposed block too); dst must not alias a or b. Each call becomes the shape's
+/// access (a transposed block too) or of fixed size (direct_access()); dst must not alias a or b. Each call becomes the shape's
 /// one product_kernel() (views above).
 template <Accumulate Mode, class DD, class DA, class DB>
 EIGEN_ALWAYS_INLINE void product_into(const Eigen::MatrixBase<DD>& dst_, const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) noexcept {
