@@ -1,11 +1,11 @@
 # The offline toolchain, one folder per module under src/: robot (robot files), mesh (gmsh,
-# selections, quality), fem (assembly, loads, point location, natural modes), reduce (balanced
-# reduction, errors, the reduction file), sensors (IMU plates, placement, IMU synthesis), simulate
-# (full-order PMI, inputs, runs), emit (generated headers), io (Matrix Market, VTU, number text,
-# progress line). A module's public headers are in include/proprio/codegen/ (their names as
-# before), its private headers next to its sources; a private header of another module is
-# included by its folder ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp):
-# no central list to edit.
+# selections, quality), fem (assembly, loads, point location, natural modes, the sparse Cholesky
+# factor), reduce (balanced reduction, errors, the reduction file), sensors (IMU plates,
+# placement, IMU synthesis), simulate (full-order PMI, inputs, runs), emit (generated headers),
+# io (Matrix Market, VTU, number text, progress line). A module's public headers are in
+# include/proprio/codegen/ (their names as before), its private headers next to its sources; a
+# private header of another module is included by its folder ("io/number_text.hpp"). Sources are
+# picked up by glob (src/*/*.cpp): no central list to edit.
 find_package(CHOLMOD REQUIRED)
 find_package(Gmsh REQUIRED)
 find_package(Spectra REQUIRED)

@@ -1,7 +1,6 @@
 // proprio static ROBOT.yaml --force CONTACT=fx,fy,fz [--pressure CHAMBER=Pa] --probe x,y,z [--json]
 // Static displacement K u = A_e f + B_p p (MATH.md §1 with x'' = x' = 0) at a probe point,
 // interpolated with the shape functions of the element that contains it.
-#include <Eigen/CholmodSupport>
 #include <iostream>
 
 #include "cli.hpp"
@@ -42,9 +41,7 @@ void add_static_command(CLI::App& app) {
       load += model.B_p.col(model.chamber_index(name)) * pa;
     }
     const codegen::SparseMatrix probe_rows = codegen::point_interpolation(model, point);
-    Eigen::CholmodSupernodalLLT<codegen::SparseMatrix, Eigen::Lower> factor(model.K);
-    if (factor.info() != Eigen::Success) throw codegen::Error("static: K is not positive definite");
-    const Eigen::VectorXd u = factor.solve(load);
+    const Eigen::VectorXd u = model.K_factor()->solve(load);
     const Eigen::Vector3d d = probe_rows * u;
     if (*json) {
       std::cout << nlohmann::json{{"probe", to_json(point)}, {"displacement", to_json(d)}}.dump(2) << "\n";

@@ -40,7 +40,7 @@ inline constexpr double kMovingForcePrior = 30.0;
 /// length in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).
 double force_rms_for(const RobotRun& run, const std::vector<int>& cases, double fraction);
 /// The bar's random force record (quasi-static: see the definition); `force_rms` from
-/// force_rms_for (one factorization of K per call: computed once per study).
+/// force_rms_for (solves with the robot's factor of K: computed once per study).
 codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, double duration, double switch_period,
                                 std::uint64_t seed);
 

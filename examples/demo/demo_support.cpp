@@ -1,6 +1,5 @@
 // The offline half of proprio-demo: robot runs, ground truth, metrics, figures, VTU series.
 // The metrics are defined in docs/demo.md; each is computed from the run.
-#include <Eigen/CholmodSupport>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,12 +27,11 @@ RobotRun load_robot_run(const std::filesystem::path& file, const std::vector<std
     codegen::show_progress(run.spec.name + ": " + std::string(stage) + " " + std::to_string(static_cast<int>(100 * x)) + "%");
   });
   codegen::show_progress(run.spec.name + ": disturbance spaces K^-1 A_e");
-  Eigen::CholmodSupernodalLLT<codegen::SparseMatrix> K(run.model.K);
-  if (K.info() != Eigen::Success) throw codegen::Error(run.spec.name + ": K is not positive definite (is the model clamped?)");
+  const auto K = run.model.K_factor();  // the reduction's factor, made once per robot
   for (const auto& m : reduced.models) {
     run.reduced[m.name] = m;
     const Eigen::MatrixXd Ae(run.model.contacts.at(static_cast<std::size_t>(run.model.contact_index(m.name))).A_e);
-    run.Phi[m.name] = K.solve(Ae);
+    run.Phi[m.name] = K->solve(Ae);
   }
   codegen::show_progress("");
   return run;

@@ -1,7 +1,6 @@
 // generate(): the numbers behind the generated headers (MATH.md §3–§8). Choices (output nodes,
 // default noise, default lambda) are documented in emit.hpp and docs/codegen.md.
 #include <Eigen/Cholesky>
-#include <Eigen/CholmodSupport>
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <algorithm>
@@ -289,11 +288,8 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   const SparseMatrix H = imu_measurement_matrix(model, g.plates);
   g.outputs = choose_outputs(model, g.plates);
 
-  // 3. K^-1 A_e for every case with one CHOLMOD factor of K (MATH.md §5, eq. 3.5).
-  report(options, "factoring K", 0.0);
-  Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> Kf;
-  Kf.compute(model.K);
-  if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD could not factor K (not positive definite?)");
+  // 3. K^-1 A_e for every case with the robot's factor of K, the reduction's (MATH.md §5, eq. 3.5).
+  const std::shared_ptr<const SparseCholesky> Kf = model.K_factor();
 
   // 4. Per case.
   std::string unobservable;
@@ -310,8 +306,7 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
       unobservable = "contact case '" + c.model.name + "': " + c.observability.describe();
     const int ci = model.contact_index(c.model.name);
     const Eigen::MatrixXd Ae = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(ci)].A_e) * c.force_basis;
-    c.Phi = Kf.solve(Ae);
-    if (Kf.info() != Eigen::Success) throw GenerateError("CHOLMOD solve K^-1 A_e failed for case '" + c.model.name + "'");
+    c.Phi = Kf->solve(Ae);
     // (3.5): f^ = (Phi^T Phi)^-1 Phi^T U_1 xi^, as a least-squares solve (QR) for stability.
     c.projection_gain = c.Phi.colPivHouseholderQr().solve(c.model.U1);
     c.U1_out = output_rows(model, g.outputs, c.model.U1);

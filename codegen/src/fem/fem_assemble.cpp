@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -215,6 +216,44 @@ FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_ou
   FemModel model = assemble(robot, mesh);
   if (robot_out) *robot_out = std::move(robot);
   return model;
+}
+
+namespace {
+
+// FNV-1a over K's size, pattern and value bits: tells whether K changed since it was factored
+// (a pass over the nonzeros, far cheaper than a solve with the factor).
+std::uint64_t fingerprint(const SparseMatrix& A) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  const auto mix = [&h](std::uint64_t word) {
+    h ^= word;
+    h *= 0x100000001b3ull;
+  };
+  mix(static_cast<std::uint64_t>(A.rows()));
+  mix(static_cast<std::uint64_t>(A.cols()));
+  for (int j = 0; j < A.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(A, j); it; ++it) {
+      std::uint64_t bits = 0;
+      const double value = it.value();
+      std::memcpy(&bits, &value, sizeof bits);
+      mix(static_cast<std::uint64_t>(it.index()) << 32 | static_cast<std::uint32_t>(j));
+      mix(bits);
+    }
+  return h;
+}
+
+}  // namespace
+
+std::shared_ptr<const SparseCholesky> FemModel::K_factor() const {
+  const std::uint64_t key = fingerprint(K);
+  if (!K_factor_ || key != K_factor_key_) {
+    try {
+      K_factor_ = std::make_shared<const SparseCholesky>(K, "K", "is the model clamped?");
+    } catch (const Error& e) {
+      throw ModelError(e.what());
+    }
+    K_factor_key_ = key;
+  }
+  return K_factor_;
 }
 
 int FemModel::contact_index(const std::string& name) const {

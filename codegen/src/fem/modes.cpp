@@ -10,19 +10,18 @@
 #include <string>
 
 #include "proprio/codegen/error.hpp"
-#include "reduce/reduce_cholmod.hpp"
 
 namespace proprio::codegen {
 
 using SparseMatrixD = Eigen::SparseMatrix<double>;
-using Factor = reduce_detail::SparseCholesky;
+using Factor = SparseCholesky;
 
 struct ModeSolver::Impl {
   Impl(const SparseMatrixD& K_, const SparseMatrixD& M_, double shift_) : K(K_), M(M_), shift(shift_) {}
   const SparseMatrixD& K;
   const SparseMatrixD& M;
   double shift;
-  std::unique_ptr<Factor> factor;
+  std::shared_ptr<const Factor> factor;
   Modes modes;
   double factor_seconds = 0.0, lanczos_seconds = 0.0;
   mutable long solves = 0;
@@ -77,26 +76,34 @@ Eigen::VectorXd Modes::frequencies_hz() const {
   return eigenvalues.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
 }
 
-ModeSolver::ModeSolver(const SparseMatrixD& K, const SparseMatrixD& M, double shift)
-    : impl_(std::make_unique<Impl>(K, M, shift)) {
+namespace {
+
+void check_sizes(const SparseMatrixD& K, const SparseMatrixD& M) {
   const auto n = K.rows();
   if (n == 0 || K.cols() != n || M.rows() != n || M.cols() != n)
     throw Error("modes: K and M must be square, non-empty and of the same size");
+}
+
+}  // namespace
+
+ModeSolver::ModeSolver(const SparseMatrixD& K, const SparseMatrixD& M, double shift)
+    : impl_(std::make_unique<Impl>(K, M, shift)) {
+  check_sizes(K, M);
   const auto t0 = Clock::now();
   const std::string what = "modes: K - sigma M (sigma = " + std::to_string(shift) + ")";
-  try {
-    if (shift == 0.0) {
-      impl_->factor = std::make_unique<Factor>(K, what.c_str());
-    } else {
-      const SparseMatrixD shifted = K - shift * M;
-      impl_->factor = std::make_unique<Factor>(shifted, what.c_str());
-    }
-  } catch (const Error& e) {
-    throw Error(std::string(e.what()) + "; is the model clamped?");
-  }
+  const char* hint = "is the model clamped?";
+  impl_->factor = shift == 0.0 ? std::make_shared<const Factor>(K, what, hint)
+                               : std::make_shared<const Factor>(SparseMatrixD(K - shift * M), what, hint);
   impl_->factor_seconds = seconds_since(t0);
-  impl_->modes.eigenvalues.resize(0);
-  impl_->modes.shapes.resize(n, 0);
+  impl_->modes.shapes.resize(K.rows(), 0);
+}
+
+ModeSolver::ModeSolver(const SparseMatrixD& K, const SparseMatrixD& M, std::shared_ptr<const SparseCholesky> K_factor)
+    : impl_(std::make_unique<Impl>(K, M, 0.0)) {
+  check_sizes(K, M);
+  if (!K_factor || K_factor->rows() != K.rows()) throw Error("modes: the given factor is not one of this K");
+  impl_->factor = std::move(K_factor);
+  impl_->modes.shapes.resize(K.rows(), 0);
 }
 
 ModeSolver::~ModeSolver() = default;

@@ -15,7 +15,6 @@
 
 #include "proprio/codegen/modes.hpp"
 #include "proprio/codegen/simulate.hpp"
-#include "reduce_cholmod.hpp"
 #include "reduce_detail.hpp"
 
 namespace proprio::codegen {
@@ -60,7 +59,7 @@ std::vector<double> sample_frequencies(double lo, double hi, int count, const Ei
 /// loads(k, U) fills the n x cols loads u_k; observe(X) sees x_{k+1} after each step. Returns
 /// whether the state stayed finite.
 template <class StateMatrix, class Loads, class Observe>
-bool full_pmi(const SparseMatrix& M2, const SparseMatrix& K, const reduce_detail::SparseCholesky& M1f, double dt,
+bool full_pmi(const SparseMatrix& M2, const SparseMatrix& K, const SparseCholesky& M1f, double dt,
               long steps, int cols, Loads&& loads, Observe&& observe) {
   const Eigen::Index n = K.rows();
   StateMatrix X = StateMatrix::Zero(n, cols), V = StateMatrix::Zero(n, cols), R(n, cols);
@@ -354,7 +353,7 @@ std::vector<ReductionErrors> errors_impl(const StructuralModel& model, const std
     const SparseMatrix C = model.alpha * model.M + model.beta * model.K;
     const SparseMatrix M1 = model.M / dt + C / 2.0 + model.K * (dt / 4.0);
     const SparseMatrix M2 = -model.M / dt + C / 2.0 + model.K * (dt / 4.0);
-    std::optional<reduce_detail::SparseCholesky> M1f;
+    std::optional<SparseCholesky> M1f;
     try {
       M1f.emplace(M1, "reduction errors: the PMI matrix M1");
     } catch (const Error& e) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "proprio/codegen/reduce.hpp"
+#include "reduce_detail.hpp"
 
 namespace proprio::codegen {
 
@@ -96,8 +97,16 @@ ReductionResult reduce_robot(const FemModel& model, const RobotReductionOptions&
 
   ReductionResult result;
   result.robot = options.robot;
-  // One workspace: the factor of K and the modes serve every case and the error evaluation.
+  // One workspace: the robot's factor of K and the modes serve every case and the error evaluation.
   ReductionWorkspace workspace(sm);
+  {
+    reduce_detail::PhaseTimer timer(workspace.impl(), "factor K");  // made here unless the model has it
+    try {
+      sm.K_factor = model.K_factor();
+    } catch (const ModelError& e) {
+      throw ReductionError(std::string("reduce: ") + e.what());
+    }
+  }
   result.models = reduce_cases(sm, cases, options.reduction, workspace, progress);
   std::vector<ReductionErrors> errors(cases.size());
   double error_seconds = 0.0;

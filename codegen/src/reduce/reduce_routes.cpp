@@ -5,7 +5,6 @@
 //          cases together (the modes are the robot's, computed once, only the new ones per step)
 //          until each case's retained Hankel values converge.
 // Both share one ReductionWorkspace (factor of K, modes, output Gram) with the error evaluation.
-#include <Eigen/CholmodSupport>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
@@ -55,9 +54,10 @@ ModeSolver& ReductionWorkspace::Impl::modes_solver() {
   if (!solver) {
     PhaseTimer timer(*this, "factor K");
     try {
-      solver.emplace(model.K, model.M, 0.0);
-    } catch (const Error&) {
-      throw ReductionError("reduce: K is not positive definite (is the model clamped?)");
+      if (model.K_factor) solver.emplace(model.K, model.M, model.K_factor);
+      else solver.emplace(model.K, model.M, 0.0);
+    } catch (const Error& e) {
+      throw ReductionError(std::string("reduce: ") + e.what());
     }
   }
   return *solver;

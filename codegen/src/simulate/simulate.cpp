@@ -1,50 +1,14 @@
 // The full-order PMI scheme (MATH.md §2): PmiSimulator.
-#include <Eigen/CholmodSupport>
 #include <cmath>
-#include <cstring>
+#include <optional>
 
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/simulate.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 
 namespace proprio::codegen {
 
 namespace {
-
-/// CHOLMOD supernodal Cholesky of M1 whose solve reuses its output and workspace across calls
-/// (cholmod_solve2): Eigen's solve() allocates a new cholmod_dense result per call, which a
-/// 10^4-step run would do 10^4 times. Derives from Eigen's wrapper to reach its factor.
-class ReusableCholesky : public Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> {
- public:
-  // CHOLMOD's own warning print is silenced: a failed factorization is reported by our Error.
-  ReusableCholesky() { cholmod().print = 0; }
-  ReusableCholesky(const ReusableCholesky&) = delete;
-  ReusableCholesky& operator=(const ReusableCholesky&) = delete;
-  ~ReusableCholesky() {
-    cholmod_free_dense(&x_, &cholmod());
-    cholmod_free_dense(&y_, &cholmod());
-    cholmod_free_dense(&e_, &cholmod());
-  }
-
-  /// x = M1^{-1} b; b and x must not alias, both of size n.
-  void solve_into(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
-    cholmod_dense rhs;
-    std::memset(&rhs, 0, sizeof rhs);
-    rhs.nrow = rhs.nzmax = rhs.d = static_cast<std::size_t>(b.size());
-    rhs.ncol = 1;
-    rhs.x = const_cast<double*>(b.data());  // read only (cholmod_solve2 takes a non-const B)
-    rhs.xtype = CHOLMOD_REAL;
-    rhs.dtype = CHOLMOD_DOUBLE;
-    if (!cholmod_solve2(CHOLMOD_A, this->m_cholmodFactor, &rhs, nullptr, &x_, nullptr, &y_, &e_,
-                        &cholmod()))
-      throw Error("PMI: CHOLMOD solve failed (status " + std::to_string(cholmod().status) + ")");
-    std::memcpy(x.data(), x_->x, static_cast<std::size_t>(b.size()) * sizeof(double));
-  }
-
- private:
-  cholmod_dense* x_ = nullptr;  // solution, reused
-  cholmod_dense* y_ = nullptr;  // workspace, reused
-  cholmod_dense* e_ = nullptr;  // workspace, reused
-};
 
 void check_square(const SparseMatrix& m, Eigen::Index n, const char* name) {
   if (m.rows() != n || m.cols() != n)
@@ -63,7 +27,7 @@ struct PmiSimulator::Impl {
   int chambers = 0;
   bool from_model = false;
   int contact_case = -1;
-  ReusableCholesky M1;
+  std::optional<SparseCholesky> M1;
   Eigen::VectorXd x, v, v_next, u, rhs;
   mutable Eigen::VectorXd work;
   long steps = 0;
@@ -79,10 +43,8 @@ struct PmiSimulator::Impl {
     // MATH.md §2: M1 = M/T + C/2 + K T/4, M2 = -M/T + C/2 + K T/4.
     const SparseMatrix M1_matrix = (1.0 / dt) * M + 0.5 * C + (0.25 * dt) * K;
     M2 = (-1.0 / dt) * M + 0.5 * C + (0.25 * dt) * K;
-    M1.compute(M1_matrix);
-    if (M1.info() != Eigen::Success)
-      throw Error("PMI: M/T + C/2 + K T/4 is not positive definite (n = " + std::to_string(n) +
-                  "); are M and K symmetric positive definite, i.e. is the model clamped?");
+    M1.emplace(M1_matrix, "PMI: M/T + C/2 + K T/4 (n = " + std::to_string(n) + ")",
+               "are M and K symmetric positive definite, i.e. is the model clamped?", SparseCholesky::Form::supernodal);
     x = v = v_next = u = rhs = work = Eigen::VectorXd::Zero(n);
   }
 
@@ -91,7 +53,7 @@ struct PmiSimulator::Impl {
     rhs = u;
     rhs.noalias() -= M2 * v;
     rhs.noalias() -= K * x;
-    M1.solve_into(rhs, v_next);
+    M1->solve(rhs.data(), v_next.data(), 1);
     x += (0.5 * dt) * (v + v_next);
     v.swap(v_next);
     ++steps;

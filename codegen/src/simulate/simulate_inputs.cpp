@@ -1,7 +1,6 @@
 // Random band-limited contact forces and chamber pressures (algorithm documented on
 // RandomInputOptions in simulate.hpp and in docs/simulate-output.md), and the automatic force
 // amplitude.
-#include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -264,15 +263,12 @@ double auto_force_rms(const FemModel& model, const std::vector<int>& cases,
     if (c >= 0 && std::find(used.begin(), used.end(), c) == used.end()) used.push_back(c);
   }
   if (used.empty()) return 0.0;
-  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> K;
-  K.compute(model.K);
-  if (K.info() != Eigen::Success)
-    throw ModelError("automatic force amplitude: K is not positive definite (is the model clamped?)");
+  const std::shared_ptr<const SparseCholesky> K = model.K_factor();
   // Largest nodal displacement per newton over the cases and the three force directions.
   double compliance = 0.0;
   for (int c : used) {
     const Eigen::MatrixXd loads = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(c)].A_e);
-    const Eigen::MatrixXd x = K.solve(loads);
+    const Eigen::MatrixXd x = K->solve(loads);
     for (int d = 0; d < 3; ++d)
       compliance = std::max(compliance,
                             nodal_displacement(model, x.col(d)).colwise().norm().maxCoeff());

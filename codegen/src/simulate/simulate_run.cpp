@@ -1,6 +1,5 @@
 // Running a scenario on the full-order PMI scheme and writing the ground truth of `proprio
 // simulate` (file formats: docs/simulate-output.md).
-#include <Eigen/CholmodSupport>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -98,11 +97,8 @@ Eigen::VectorXd static_equilibrium(const FemModel& model, const InputSeries& inp
   if (c >= 0) u += model.contacts[static_cast<std::size_t>(c)].A_e * inputs.force.col(0);
   if (model.p() > 0) u += model.B_p * inputs.pressure.col(0);
   if (u.squaredNorm() == 0.0) return u;
-  Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> K;
-  K.compute(model.K);
-  if (K.info() != Eigen::Success) throw Error("simulate: K is not positive definite (is the model clamped?): no static equilibrium");
-  Eigen::VectorXd x = K.solve(u);
-  if (K.info() != Eigen::Success || !x.allFinite()) throw Error("simulate: the static equilibrium solve failed");
+  const Eigen::VectorXd x = model.K_factor()->solve(u);
+  if (!x.allFinite()) throw Error("simulate: the static equilibrium solve failed");
   return x;
 }
 

@@ -4,13 +4,16 @@
 // chamber pressure load matrices B_p. Sparse storage, column-major, symmetric matrices stored full.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/robot.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 
 namespace proprio::codegen {
 
@@ -58,6 +61,17 @@ struct FemModel {
   int chamber_index(const std::string& name) const;
   /// B_u = [A_e(case), B_p] (n x (3 + p)), the inputs of one contact case (MATH.md §3).
   SparseMatrix input_matrix(int contact_case) const;
+
+  /// The sparse Cholesky factor of K, made on first use and kept, so that K is factored once per
+  /// robot: the reduction, the projection gain K^-1 A_e, static responses (`proprio static`, the
+  /// force scale, a static equilibrium) and the demo share it, and so do copies of the model. If
+  /// K has changed since (size, pattern or values), it is factored again. Throws ModelError if K
+  /// is not positive definite (is the model clamped?).
+  std::shared_ptr<const SparseCholesky> K_factor() const;
+
+ private:
+  mutable std::shared_ptr<const SparseCholesky> K_factor_;
+  mutable std::uint64_t K_factor_key_ = 0;  ///< fingerprint of the K it was made from
 };
 
 /// Full (unclamped) matrices, for tests: rigid-body modes, mass, patch tests. 3N x 3N.

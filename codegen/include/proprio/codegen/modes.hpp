@@ -6,6 +6,8 @@
 #include <Eigen/SparseCore>
 #include <memory>
 
+#include "proprio/codegen/sparse_cholesky.hpp"
+
 namespace proprio::codegen {
 
 struct Modes {
@@ -35,6 +37,9 @@ class ModeSolver {
   /// Factors K - shift M. Throws Error on mismatched sizes or a factor that fails (not positive
   /// definite: is the model clamped?).
   ModeSolver(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M, double shift = 0.0);
+  /// Shift 0 with a factor of K made elsewhere (FemModel::K_factor()): nothing is factored here.
+  ModeSolver(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+             std::shared_ptr<const SparseCholesky> K_factor);
   ~ModeSolver();
   ModeSolver(ModeSolver&&) noexcept;
   ModeSolver& operator=(ModeSolver&&) noexcept;

@@ -21,6 +21,7 @@
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/robot.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 
 namespace proprio::codegen {
 
@@ -54,6 +55,9 @@ struct StructuralModel {
   double alpha = 0.0, beta = 0.0;
   double dt = 1e-3;   ///< PMI time step T (reduced discrete model, time-domain error)
   SparseMatrix C_o;   ///< output (rows x n); 0 rows means all positions, C_o = I (the default)
+  /// A factor of K made elsewhere (FemModel::K_factor(): reduce_robot passes the robot's); empty:
+  /// the reduction factors K itself.
+  std::shared_ptr<const SparseCholesky> K_factor;
   int n() const { return static_cast<int>(M.rows()); }
   bool all_positions() const { return C_o.rows() == 0; }
   int outputs() const { return all_positions() ? n() : static_cast<int>(C_o.rows()); }
@@ -149,7 +153,7 @@ struct PhaseTime {
 };
 
 /// Work that the contact cases of one structural model share, and that the reduction passes on
-/// to its error evaluation: one CHOLMOD factor of K (static corrections K^{-1} B_u, the Lanczos
+/// to its error evaluation: one factor of K (StructuralModel::K_factor if given; static corrections K^{-1} B_u, the Lanczos
 /// solves, the frequency-response solves), the lowest modes found so far (Ritz route: grown on
 /// demand, only the new ones computed; dense route: all n), the output Gram of the modes, and
 /// the time per phase. References `model`, which must outlive it.

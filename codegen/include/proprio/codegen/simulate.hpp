@@ -23,9 +23,9 @@ namespace proprio::codegen {
 /// PMI (MATH.md §2), state (x_k, v_k) = (displacement, velocity) of the free dofs:
 ///   M1 v_{k+1} = u_k - M2 v_k - K x_k,   x_{k+1} = x_k + (T/2)(v_k + v_{k+1}),
 ///   M1 = M/T + C/2 + K T/4,   M2 = -M/T + C/2 + K T/4,   u_k = A_e f_k + B_p p_k.
-/// M1 is factored once (CHOLMOD supernodal Cholesky); a step is two sparse matrix-vector
+/// M1 is factored once (SparseCholesky, supernodal form); a step is two sparse matrix-vector
 /// products and one pair of triangular solves into preallocated storage (no heap allocation per
-/// step: the solve uses cholmod_solve2 with workspace kept across steps).
+/// step: the solve keeps CHOLMOD's workspace across steps).
 /// With u = 0 the energy E_k = 1/2 v^T M v + 1/2 x^T K x obeys exactly
 ///   E_{k+1} - E_k = T vbar^T (u_k - C vbar),  vbar = (v_k + v_{k+1}) / 2,
 /// so it never increases, and is conserved when C = 0.
@@ -169,8 +169,8 @@ class RandomInputs {
 
 /// Force RMS for which the largest static nodal displacement under a force of that size on any
 /// of `cases` (any direction x, y, z) is `displacement_fraction` of the mesh's bounding-box
-/// diagonal: a small-deformation amplitude for any robot (one CHOLMOD factor of K, 3 solves per
-/// case). Returns 0 if `cases` has no contact (all -1). Throws on an out-of-range case.
+/// diagonal: a small-deformation amplitude for any robot (the model's factor of K,
+/// FemModel::K_factor(), 3 solves per case). Returns 0 if `cases` has no contact (all -1). Throws on an out-of-range case.
 double auto_force_rms(const FemModel& model, const std::vector<int>& cases,
                       double displacement_fraction = 0.02);
 

@@ -1,4 +1,4 @@
-#include "reduce_cholmod.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <cholmod.h>
@@ -8,7 +8,7 @@
 
 #include "proprio/codegen/error.hpp"
 
-namespace proprio::codegen::reduce_detail {
+namespace proprio::codegen {
 
 struct SparseCholesky::Impl {
   cholmod_common common{};
@@ -28,10 +28,12 @@ struct SparseCholesky::Impl {
   }
 };
 
-SparseCholesky::SparseCholesky(const Eigen::SparseMatrix<double>& A, const char* what)
+SparseCholesky::SparseCholesky(const Eigen::SparseMatrix<double>& A, const std::string& what, const std::string& hint,
+                               Form form)
     : impl_(std::make_unique<Impl>()) {
   if (A.rows() != A.cols() || A.rows() == 0)
-    throw Error(std::string(what) + ": matrix to factor must be square and non-empty");
+    throw Error(what + ": matrix to factor must be square and non-empty, it is " + std::to_string(A.rows()) + " x " +
+                std::to_string(A.cols()));
   Impl& s = *impl_;
   s.n = static_cast<int>(A.rows());
   s.common.supernodal = CHOLMOD_SUPERNODAL;
@@ -39,14 +41,14 @@ SparseCholesky::SparseCholesky(const Eigen::SparseMatrix<double>& A, const char*
   s.common.print = 0;  // failures are reported by the exceptions below
   cholmod_sparse view = Eigen::viewAsCholmod(A.selfadjointView<Eigen::Lower>());
   s.L = cholmod_analyze(&view, &s.common);
-  if (!s.L) throw Error(std::string(what) + ": CHOLMOD analysis failed");
+  if (!s.L) throw Error(what + ": CHOLMOD analysis failed");
   const int ok = cholmod_factorize(&view, s.L, &s.common);
   if (!ok || s.common.status != CHOLMOD_OK || s.L->minor < s.L->n)
-    throw Error(std::string(what) + " is not positive definite (CHOLMOD stopped at column " +
-                std::to_string(s.L->minor) + " of " + std::to_string(s.L->n) + ")");
+    throw Error(what + " is not positive definite (CHOLMOD stopped at column " + std::to_string(s.L->minor) + " of " +
+                std::to_string(s.L->n) + ")" + (hint.empty() ? "" : ": " + hint));
   // Supernodal -> simplicial LL' (same numbers, one column at a time): faster solves here.
-  if (!cholmod_change_factor(CHOLMOD_REAL, 1, 0, 1, 1, s.L, &s.common))
-    throw Error(std::string(what) + ": CHOLMOD could not convert the factor");
+  if (form == Form::simplicial && !cholmod_change_factor(CHOLMOD_REAL, 1, 0, 1, 1, s.L, &s.common))
+    throw Error(what + ": CHOLMOD could not convert the factor");
 }
 
 SparseCholesky::~SparseCholesky() = default;
@@ -90,4 +92,4 @@ Eigen::MatrixXd SparseCholesky::solve(const Eigen::MatrixXd& B) const {
   return X;
 }
 
-}  // namespace proprio::codegen::reduce_detail
+}  // namespace proprio::codegen
