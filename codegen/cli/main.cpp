@@ -8,6 +8,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"proprio: FEM models, balanced model reduction and real-time estimator generation for soft robots"};
   app.require_subcommand(1);
+  app.footer("The end-to-end demo on the built-in robots is a program of its own: proprio-demo (docs/demo.md).");
   proprio::cli::add_mesh_command(app);
   proprio::cli::add_static_command(app);
   proprio::cli::add_modes_command(app);
