@@ -21,9 +21,8 @@ void add_simulate_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
-void add_demo_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 
-// load_model, parse_vec3, split_assignment, to_json, progress: cli_common.hpp.
+// load_model, parse_vec3, split_assignment, to_json, show_progress: cli_common.hpp.
 
 }  // namespace proprio::cli

@@ -8,6 +8,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"proprio: FEM models, balanced model reduction and real-time estimator generation for soft robots"};
   app.require_subcommand(1);
+  app.footer("The end-to-end demo on the built-in robots is a program of its own: proprio-demo (docs/demo.md).");
   proprio::cli::add_mesh_command(app);
   proprio::cli::add_static_command(app);
   proprio::cli::add_modes_command(app);
@@ -15,7 +16,6 @@ int main(int argc, char** argv) {
   proprio::cli::add_export_command(app);
   proprio::cli::add_reduce_command(app);
   proprio::cli::add_place_command(app);
-  proprio::cli::add_demo_command(app);
   proprio::cli::add_generate_command(app);
   try {
     app.parse(argc, argv);

@@ -20,6 +20,7 @@
 
 #include "proprio/detail/common.hpp"
 #include "proprio/detail/dense.hpp"
+#include "proprio/detail/dense_decompositions.hpp"
 #include "proprio/model.hpp"
 #include "proprio/noise.hpp"
 #include "proprio/sensors.hpp"
@@ -43,7 +44,6 @@ class MomentumObserverCore {
   using SensorsT = SensorData<R, ND, Q>;
   using NoiseT = Noise<NY, Z, Q>;
   using Options = MomentumObserverOptions;
-  static constexpr bool has_covariance = false;
 
   Status init(const ModelT& m, const SensorsT& s, const NoiseT& n, const Options& o) {
     status_ = Status::not_initialized;
@@ -55,7 +55,7 @@ class MomentumObserverCore {
     r_ = m.r(); q_ = m.q(); p_ = m.p(); dt_ = m.dt; rates_ = s.rates;
     Mr_ = m.Mr; Cr_ = m.Cr; Kr_ = m.Kr; Brp_ = m.Brp; U1_out_ = m.U1_out;
     Eigen::Index rank = 0;
-    Bpinv_ = dense::pseudo_inverse(m.Brf, &rank);  // construction time (detail/dense.hpp)
+    Bpinv_ = dense::pseudo_inverse(m.Brf, &rank);  // construction time (detail/dense_decompositions.hpp)
     rank_ = static_cast<int>(rank);
     pm_.resize(r_); avg_.resize(r_); pm0_.resize(r_); S_.resize(r_); rho_.resize(r_); tmp_.resize(r_);
     xi_prev_.resize(r_); xid_prev_.resize(r_); xid_.resize(r_);
@@ -176,7 +176,6 @@ namespace strategies {
 /// MATH.md §9: generalized-momentum residual observer (comparison to the Kalman filter).
 struct MomentumObserver {
   using Options = MomentumObserverOptions;
-  static constexpr bool stateful = true;
   static constexpr bool supports_actuation = true;
   template <int R, int Q, int P, int ND, int NY, int NO>
   using core = detail::MomentumObserverCore<R, Q, P, ND, NY, NO>;

@@ -4,11 +4,16 @@
 // chamber pressure load matrices B_p. Sparse storage, column-major, symmetric matrices stored full.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/robot.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 
 namespace proprio::codegen {
 
@@ -56,6 +61,17 @@ struct FemModel {
   int chamber_index(const std::string& name) const;
   /// B_u = [A_e(case), B_p] (n x (3 + p)), the inputs of one contact case (MATH.md §3).
   SparseMatrix input_matrix(int contact_case) const;
+
+  /// The sparse Cholesky factor of K, made on first use and kept, so that K is factored once per
+  /// robot: the reduction, the projection gain K^-1 A_e, static responses (`proprio static`, the
+  /// force scale, a static equilibrium) and the demo share it, and so do copies of the model. If
+  /// K has changed since (size, pattern or values), it is factored again. Throws ModelError if K
+  /// is not positive definite (is the model clamped?).
+  std::shared_ptr<const SparseCholesky> K_factor() const;
+
+ private:
+  mutable std::shared_ptr<const SparseCholesky> K_factor_;
+  mutable std::uint64_t K_factor_key_ = 0;  ///< fingerprint of the K it was made from
 };
 
 /// Full (unclamped) matrices, for tests: rigid-body modes, mass, patch tests. 3N x 3N.
@@ -67,6 +83,12 @@ UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material)
 /// Assemble the clamped model of a robot on a mesh. Throws ModelError (no clamped node, a region
 /// that selects nothing, ...).
 FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
+
+/// Robot file -> mesh -> clamped FEM model (load_robot, make_mesh, assemble). `stage`, if given,
+/// is told what is being done before each step ("reading FILE", "meshing NAME", ...). The robot
+/// spec is stored in `robot_out` when not null.
+FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out = nullptr,
+                    const std::function<void(const std::string&)>& stage = {});
 
 /// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
 /// (shape functions of the element containing the point, found through the inverse of its
