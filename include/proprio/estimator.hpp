@@ -57,7 +57,8 @@ class Estimator {
   using Options = typename Strategy::Options;
   static constexpr int r = Model::r, q = Model::q, p = Model::p, outputs = Model::outputs;
   static constexpr int ny = measurement_rows_v<Sensors>;
-  using Core = typename Strategy::template core<Model::r, Model::q, Model::p, 6 * Sensors::imus, ny, Model::outputs>;
+  using Core = typename Strategy::template core<Model::r, Model::q, Model::p, 6 * Sensors::imus, ny, Model::outputs,
+                                                transition_of<Model>()>;
   using Measurement = Vec<ny>;
   using Pressures = Vec<Model::p>;
 

@@ -6,6 +6,7 @@
 //   static constexpr int r, q, p, outputs, contact_case;  static constexpr double dt;
 //   static constexpr const char* name;
 //   static M A1(), Af(), Ap(), Mr(), Cr(), Kr(), Brf(), Brp(), projection_gain(), U1_out(), Phi_out();
+// and optionally `static constexpr bool pmi_structured` (Transition below),
 // with each M an Eigen::Matrix<double, rows, cols> of the size given below (returned by value or
 // by const reference). Every template taking a model calls check_model<Model>() first, so a wrong
 // type fails with one readable static_assert instead of an Eigen template backtrace.
@@ -13,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <type_traits>
 
 #include "proprio/status.hpp"
@@ -192,6 +194,51 @@ struct ModelData {
     return Status::ok;
   }
 };
+
+/// What the filters may assume of a model's transition (A1, Af, Ap). The PMI structure of
+/// MATH.md §4 lets the augmented Kalman filter predict the covariance from the velocity row of F
+/// alone; a model type states it with `static constexpr bool pmi_structured` (the generator
+/// writes it), so that the filter compiles only the prediction the model uses.
+enum class Transition : unsigned char {
+  unknown,  ///< not declared (hand-written and dynamic-size models): found at construction
+  pmi,      ///< A1, Af, Ap have the PMI structure (checked at construction)
+  general   ///< any A1, Af, Ap
+};
+
+/// MATH.md §4: PMI gives A1 = [[A11, A12], [h (I + A11), I + h A12]], Af = [Bf; h Bf],
+/// Ap = [Bp; h Bp] with h = T/2 (xi_{k+1} = xi_k + h (xi'_k + xi'_{k+1}), the trapezoidal
+/// rule). Checked to 1e-12 of the largest entry of A1, Af, Ap (the generator and the test models
+/// build the lower blocks by exactly these formulas). Construction time; no heap for fixed sizes.
+template <int R, int Q, int P, int NO>
+bool pmi_structured(const ModelData<R, Q, P, NO>& m) {
+  const Eigen::Index r = m.Mr.rows();
+  const double h = 0.5 * m.dt;
+  const auto A11 = m.A1.topLeftCorner(r, r), A12 = m.A1.topRightCorner(r, r);
+  double largest = 1.0;
+  if (m.A1.size()) largest = std::max(largest, m.A1.cwiseAbs().maxCoeff());
+  if (m.Af.size()) largest = std::max(largest, m.Af.cwiseAbs().maxCoeff());
+  if (m.Ap.size()) largest = std::max(largest, m.Ap.cwiseAbs().maxCoeff());
+  const double tol = 1e-12 * largest;
+  auto close = [tol](const auto& a, const auto& b) { return a.size() == 0 || (a - b).cwiseAbs().maxCoeff() <= tol; };
+  const Mat<R, R> I = Mat<R, R>::Identity(r, r);
+  return close(m.A1.bottomLeftCorner(r, r), h * (I + A11)) && close(m.A1.bottomRightCorner(r, r), I + h * A12) &&
+         close(m.Af.bottomRows(r), h * m.Af.topRows(r)) && close(m.Ap.bottomRows(r), h * m.Ap.topRows(r));
+}
+
+namespace detail {
+template <class T, class = void>
+struct has_pmi_structured : std::false_type {};
+template <class T>
+struct has_pmi_structured<T, std::void_t<decltype(T::pmi_structured)>>
+    : std::is_same<std::remove_cv_t<decltype(T::pmi_structured)>, bool> {};
+}  // namespace detail
+
+/// The model type's declared Transition: Model::pmi_structured if it has one, else unknown.
+template <class M>
+constexpr Transition transition_of() {
+  if constexpr (detail::has_pmi_structured<M>::value) return M::pmi_structured ? Transition::pmi : Transition::general;
+  else return Transition::unknown;
+}
 
 /// Dynamic-size model, filled at run time (for prototyping and as the benchmark baseline).
 using DynamicModel = ModelData<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;

@@ -17,7 +17,8 @@ enum class Status : std::uint8_t {
   size_mismatch,      ///< run-time sizes disagree (dynamic-size path, construction or step)
   invalid_noise,      ///< a noise matrix is not symmetric positive definite (or Qz/Cf not PSD)
   not_converged,      ///< the Riccati solver (steady-state gain) did not converge
-  invalid_argument    ///< a scalar option is out of range (gate probability, gains, dt)
+  invalid_argument,   ///< a scalar option is out of range (gate probability, gains, dt)
+  invalid_model       ///< the model's matrices contradict what its type declares (pmi_structured)
 };
 
 /// True when the step's result can be used (the state was advanced by the model).
@@ -39,6 +40,7 @@ constexpr const char* to_string(Status s) noexcept {
     case Status::invalid_noise: return "invalid_noise";
     case Status::not_converged: return "not_converged";
     case Status::invalid_argument: return "invalid_argument";
+    case Status::invalid_model: return "invalid_model";
   }
   return "unknown";
 }

@@ -319,28 +319,49 @@ void rejected_sample_leaves_the_prediction() {
 
 TEST(AugmentedKalman, RejectedSampleLeavesThePrediction) { rejected_sample_leaves_the_prediction<SynKF>(); }
 
+namespace {
+template <Transition T>
+using SynCore = strategies::AugmentedKalman::core<Syn::r, Syn::q, Syn::p, 6 * SynImus::imus, SynKF::ny, Syn::outputs, T>;
+}  // namespace
+
 TEST(AugmentedKalman, PmiPredictionEqualsGenericPrediction) {
-  // predict_pmi() (2 r x^2 multiply-adds) against the blockwise F P F^T, on a PMI model (found
-  // as such) and on masked samples too (the prediction is shared by both update paths).
-  AugmentedKalmanOptions pmi, generic;
-  generic.exploit_pmi_structure = false;
-  SynKF a(syn_noise(), pmi), b(syn_noise(), generic);
-  ASSERT_TRUE(a.core().pmi_prediction());
-  ASSERT_FALSE(b.core().pmi_prediction());
+  // predict_pmi() (r x^2 + r^2 x multiply-adds) against the blockwise F P F^T, each the only
+  // prediction its core compiles (Transition::pmi, Transition::general), on a PMI model and on
+  // masked samples too (the prediction is shared by both update paths).
+  SynCore<Transition::pmi> a;
+  SynCore<Transition::general> b;
+  const auto m = model_data<Syn>();
+  const auto s = sensor_data<SynImus>();
+  ASSERT_EQ(a.init(m, s, syn_noise(), AugmentedKalmanOptions{}), Status::ok);
+  ASSERT_EQ(b.init(m, s, syn_noise(), AugmentedKalmanOptions{}), Status::ok);
+  ASSERT_TRUE(a.pmi_prediction());
+  ASSERT_FALSE(b.pmi_prediction());
   same_samples([&](int k, const Vec<24>& y, const Vec<2>& p) {
     const ImuMask mask = (k % 50 == 7) ? ImuMask::only_missing(1) : ImuMask{};
     ASSERT_EQ(a.step(y, p, mask), b.step(y, p, mask)) << "step " << k;
   });
-  EXPECT_LT((a.core().state() - b.core().state()).norm(), 1e-10 * b.core().state().norm());
-  EXPECT_LT((a.core().covariance() - b.core().covariance()).norm(), 1e-10 * b.core().covariance().norm());
-  // a transition without the PMI structure is not mistaken for one
+  EXPECT_LT((a.state() - b.state()).norm(), 1e-10 * b.state().norm());
+  EXPECT_LT((a.covariance() - b.covariance()).norm(), 1e-10 * b.covariance().norm());
+  // an undeclared model (the test models) is found to be PMI at construction
+  SynKF detected(syn_noise());
+  EXPECT_TRUE(detected.core().pmi_prediction());
+}
+
+TEST(AugmentedKalman, TransitionWithoutThePmiStructureIsNotMistakenForOne) {
   auto m = model_data<Syn>();
-  EXPECT_TRUE(detail::pmi_structured(m));
+  EXPECT_TRUE(pmi_structured(m));
   m.A1(4, 1) += 1e-6;  // lower-left block (xi row) of A1
-  EXPECT_FALSE(detail::pmi_structured(m));
+  EXPECT_FALSE(pmi_structured(m));
+  // a core compiled for the PMI prediction refuses it; the detecting one takes the generic
+  SynCore<Transition::pmi> pmi;
+  EXPECT_EQ(pmi.init(m, sensor_data<SynImus>(), syn_noise(), AugmentedKalmanOptions{}), Status::invalid_model);
+  EXPECT_EQ(pmi.step(Vec<24>::Zero(), Vec<2>::Zero(), ImuMask{}), Status::not_initialized);
+  SynCore<Transition::unknown> detect;
+  ASSERT_EQ(detect.init(m, sensor_data<SynImus>(), syn_noise(), AugmentedKalmanOptions{}), Status::ok);
+  EXPECT_FALSE(detect.pmi_prediction());
   m = model_data<Syn>();
   m.Af(7, 2) += 1e-9;  // lower half of Af (tolerance: 1e-12 of the largest entry of A1, Af, Ap)
-  EXPECT_FALSE(detail::pmi_structured(m));
+  EXPECT_FALSE(pmi_structured(m));
 }
 
 TEST(SteadyStateKalman, CompressedStepIsExact) {

@@ -86,6 +86,18 @@ std::string banner(const GeneratedRobot& g, const std::string& path, const std::
   return s;
 }
 
+/// The online side's own test (proprio::pmi_structured()) on the case's transition: the emitted
+/// trait then never claims what the filter would refuse at construction.
+bool has_pmi_structure(const GeneratedCase& c) {
+  DynamicModel d;
+  d.A1 = c.discrete.A1;
+  d.Af = c.discrete.Af;
+  d.Ap = c.discrete.Ap;
+  d.Mr = c.model.Mr;
+  d.dt = c.discrete.dt;
+  return proprio::pmi_structured(d);
+}
+
 std::string header_path(const GeneratedRobot& g, const std::string& file) {
   return "proprio/robots/" + g.robot.name + "/" + file;
 }
@@ -197,6 +209,8 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
   s += "  static constexpr int outputs = " + num(no) + ";  ///< output nodes (info::output_names)\n";
   s += "  static constexpr int contact_case = " + num(static_cast<Eigen::Index>(index)) + ";  ///< index in cases::models\n";
   s += "  static constexpr double dt = " + num(m.dt) + ";  ///< PMI time step T, s\n";
+  s += "  static constexpr bool pmi_structured = " + std::string(has_pmi_structure(c) ? "true" : "false") +
+       ";  ///< A1, Af, Ap as PMI builds them (MATH.md §4): the filter compiles that prediction only\n";
   s += "  static constexpr const char* name = " + quoted(cn) + ";\n";
   s += "  static constexpr const char* robot = " + quoted(g.robot.name) + ";\n";
   s += "  static constexpr int n = " + num(m.n) + ";  ///< free dofs of the full model\n";

@@ -80,31 +80,17 @@ struct AugmentedKalmanOptions {
   int max_consecutive_rejections = 20;    ///< then the update is forced
   bool compute_likelihood = false;        ///< log-likelihood of every innovation (switching bank)
   bool compress_measurement = true;       ///< fast path (exact); false = always the general update
-  bool exploit_pmi_structure = true;      ///< PMI prediction (exact when A1, Af, Ap have it); false = generic F P F^T
 };
 
 namespace detail {
 
-/// MATH.md §4: PMI gives A1 = [[A11, A12], [h (I + A11), I + h A12]], Af = [Bf; h Bf],
-/// Ap = [Bp; h Bp] with h = T/2 (xi_{k+1} = xi_k + h (xi'_k + xi'_{k+1}), the trapezoidal
-/// rule). Checked to 1e-12 of the largest entry (the generator and the test models build the
-/// lower blocks by exactly these formulas); any other A1 takes the generic prediction.
-template <class MD>
-bool pmi_structured(const MD& m) {
-  const Eigen::Index r = m.Mr.rows();
-  const double h = 0.5 * m.dt;
-  const auto A11 = m.A1.topLeftCorner(r, r), A12 = m.A1.topRightCorner(r, r);
-  const double tol = 1e-12 * std::max({1.0, m.A1.cwiseAbs().maxCoeff(), m.Af.size() ? m.Af.cwiseAbs().maxCoeff() : 0.0,
-                                       m.Ap.size() ? m.Ap.cwiseAbs().maxCoeff() : 0.0});
-  auto close = [tol](const auto& a, const auto& b) { return a.size() == 0 || (a - b).cwiseAbs().maxCoeff() <= tol; };
-  using MR = std::decay_t<decltype(m.Mr)>;  // the model's own type: no heap for this check
-  const MR I = MR::Identity(r, r);
-  return close(m.A1.bottomLeftCorner(r, r), h * (I + A11)) && close(m.A1.bottomRightCorner(r, r), I + h * A12) &&
-         close(m.Af.bottomRows(r), h * m.Af.topRows(r)) && close(m.Ap.bottomRows(r), h * m.Ap.topRows(r));
-}
-
-template <int R, int Q, int P, int ND, int NY, int NO>
+/// Tr (the model's Transition) selects the prediction compiled: predict_pmi() for pmi, the generic
+/// blockwise F P F^T for general, both for unknown (chosen at construction by pmi_structured()).
+template <int R, int Q, int P, int ND, int NY, int NO, Transition Tr = Transition::unknown>
 class AugmentedKalmanCore {
+  static constexpr bool kPmi = Tr != Transition::general;  // predict_pmi() compiled
+  static constexpr bool kGeneric = Tr != Transition::pmi;  // predict_generic() compiled
+
  public:
   static constexpr int Z = times(2, R);
   static constexpr int X = plus(Z, Q);
@@ -137,7 +123,8 @@ class AugmentedKalmanCore {
     c0_ = lay_.rates ? 0 : r_;
     A1_ = m.A1; Af_ = m.Af; Ap_ = m.Ap; U1_out_ = m.U1_out;
     Qz_ = n.Qz(); Cf_ = n.Cf(); R_ = n.R();
-    pmi_ = o.exploit_pmi_structure && pmi_structured(m);
+    pmi_ = kPmi && pmi_structured(m);
+    if (Tr == Transition::pmi && !pmi_) return status_ = Status::invalid_model;
     if (pmi_) {
       h_ = 0.5 * m.dt;
       C_.resize(r_, x_);
@@ -222,7 +209,8 @@ class AugmentedKalmanCore {
   double last_log_likelihood() const noexcept { return loglik_; }
   Status status() const noexcept { return status_; }
   int r() const noexcept { return r_; }
-  /// The prediction uses the PMI structure of A1, Af, Ap (predict_pmi(); found at construction).
+  /// The prediction uses the PMI structure of A1, Af, Ap (predict_pmi()): always for a model that
+  /// declares it, never for one that declares a general transition, else found at construction.
   bool pmi_prediction() const noexcept { return pmi_; }
   /// Switching bank: compute the innovation log-likelihood (or projection residual) every step.
   void enable_likelihood(bool on) noexcept { opt_.compute_likelihood = on; }
@@ -250,10 +238,14 @@ class AugmentedKalmanCore {
  private:
   template <class DP>
   void predict(const Eigen::MatrixBase<DP>& pr) noexcept {
-    if (pmi_) {
-      predict_pmi(pr);
-      return;
-    }
+    if constexpr (!kGeneric) predict_pmi(pr);
+    else if constexpr (!kPmi) predict_generic(pr);
+    else if (pmi_) predict_pmi(pr);
+    else predict_generic(pr);
+  }
+
+  template <class DP>
+  void predict_generic(const Eigen::MatrixBase<DP>& pr) noexcept {
     // X^- = F X + G p, F = [[A1, Af], [0, I]] used blockwise (no product with the identity).
     product_into<Accumulate::assign>(tz_, A1_, X_.template segment<Z>(0, z_));
     product_into<Accumulate::add>(tz_, Af_, X_.template segment<Q>(z_, q_));
@@ -525,8 +517,8 @@ namespace strategies {
 struct AugmentedKalman {
   using Options = AugmentedKalmanOptions;
   static constexpr bool supports_actuation = true;
-  template <int R, int Q, int P, int ND, int NY, int NO>
-  using core = detail::AugmentedKalmanCore<R, Q, P, ND, NY, NO>;
+  template <int R, int Q, int P, int ND, int NY, int NO, Transition Tr = Transition::unknown>
+  using core = detail::AugmentedKalmanCore<R, Q, P, ND, NY, NO, Tr>;
 };
 }  // namespace strategies
 

@@ -177,8 +177,8 @@ namespace strategies {
 struct MomentumObserver {
   using Options = MomentumObserverOptions;
   static constexpr bool supports_actuation = true;
-  template <int R, int Q, int P, int ND, int NY, int NO>
-  using core = detail::MomentumObserverCore<R, Q, P, ND, NY, NO>;
+  template <int R, int Q, int P, int ND, int NY, int NO, Transition = Transition::unknown>
+  using core = detail::MomentumObserverCore<R, Q, P, ND, NY, NO>;  // the prediction does not use F's structure
 };
 }  // namespace strategies
 

@@ -273,8 +273,8 @@ namespace strategies {
 struct StaticLeastSquares {
   using Options = StaticLeastSquaresOptions;
   static constexpr bool supports_actuation = false;
-  template <int R, int Q, int P, int ND, int NY, int NO>
-  using core = detail::StaticLeastSquaresCore<R, Q, P, ND, NY, NO>;
+  template <int R, int Q, int P, int ND, int NY, int NO, Transition = Transition::unknown>
+  using core = detail::StaticLeastSquaresCore<R, Q, P, ND, NY, NO>;  // the prediction does not use F's structure
 };
 }  // namespace strategies
 

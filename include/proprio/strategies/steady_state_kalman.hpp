@@ -393,8 +393,8 @@ namespace strategies {
 struct SteadyStateKalman {
   using Options = SteadyStateKalmanOptions;
   static constexpr bool supports_actuation = true;
-  template <int R, int Q, int P, int ND, int NY, int NO>
-  using core = detail::SteadyStateKalmanCore<R, Q, P, ND, NY, NO>;
+  template <int R, int Q, int P, int ND, int NY, int NO, Transition = Transition::unknown>
+  using core = detail::SteadyStateKalmanCore<R, Q, P, ND, NY, NO>;  // the prediction does not use F's structure
 };
 }  // namespace strategies
 

@@ -19,6 +19,7 @@ struct seg7 {
   static constexpr int outputs = 19;  ///< output nodes (info::output_names)
   static constexpr int contact_case = 7;  ///< index in cases::models
   static constexpr double dt = 0.001;  ///< PMI time step T, s
+  static constexpr bool pmi_structured = true;  ///< A1, Af, Ap as PMI builds them (MATH.md §4): the filter compiles that prediction only
   static constexpr const char* name = "seg7";
   static constexpr const char* robot = "bar";
   static constexpr int n = 6294;  ///< free dofs of the full model
