@@ -54,6 +54,7 @@
 #include <utility>
 
 #include "proprio/detail/common.hpp"
+#include "proprio/detail/compressed_measurement.hpp"
 #include "proprio/detail/dense.hpp"
 #include "proprio/detail/kernels.hpp"
 #include "proprio/model.hpp"
@@ -135,13 +136,8 @@ struct MovingCaseMatrices {
     static_xi = Brf;
     if (!dense::spd_solve(Kr, static_xi)) return false;
     const MatrixXd Psi = Psi_full.size() != 0 ? Psi_full : MatrixXd(HU1 * static_xi);
-    F.setZero(n, n);
-    F.topLeftCorner(nz, nz) = A1;
-    F.topRightCorner(nz, q) = Af;
-    F.bottomRightCorner(q, q).setIdentity();
-    Q.setZero(n, n);
-    Q.topLeftCorner(nz, nz) = Qz;
-    Q.bottomRightCorner(q, q) = Cf;
+    F = augmented_transition(A1, Af);
+    Q = augmented_process_noise(Qz, Cf);
     H.setZero(ny, n);
     if (rates) H.topLeftCorner(nd, r) = HU1;
     H.block(ny - nd, r, nd, r) = HU1;
@@ -315,7 +311,7 @@ class MovingContactEstimator {
   static constexpr int ZMAX = detail::max_state<Models>(Seq{});
 
   template <std::size_t I>
-  using Const = std::tuple_element_t<I, typename noise_tuple<std::make_index_sequence<N>>::consts>;
+  using Const = std::tuple_element_t<I, typename noise_tuple<Seq>::consts>;
   template <std::size_t I>
   struct Filter {
     typename Const<I>::X x;

@@ -11,7 +11,8 @@
 // Each function is a template (the unused `int`) so that it is instantiated only in a
 // translation unit that constructs an estimator, and then once for all sizes. The Cholesky
 // factor and the triangular solves are kernels.hpp's column operations, so no Eigen LLT is
-// instantiated at all. The two decompositions beyond them, the SVD and an LU, are in
+// instantiated at all; nor is any for the square root of a positive semidefinite matrix
+// (semidefinite_factor()). The two decompositions beyond them, the SVD and an LU, are in
 // dense_decompositions.hpp, included only by the strategies that use them.
 #pragma once
 
@@ -76,6 +77,26 @@ bool spd_solve(const MatrixXd& A, MatrixXd& B) {
   MatrixXd L;
   if (!cholesky(A, L)) return false;
   cholesky_solve_in_place(L, B);
+  return true;
+}
+
+/// A = G G^T (G n x k) for a symmetric positive semidefinite A of known rank k: k steps of the
+/// Cholesky factorization with diagonal pivoting (Higham, Accuracy and Stability of Numerical
+/// Algorithms, §10.3), each on the largest remaining diagonal entry of the Schur complement;
+/// G's columns in pivot order. False when a pivot is not positive (rank below k).
+template <int = 0>
+bool semidefinite_factor(const MatrixXd& A, Eigen::Index k, MatrixXd& G) {
+  const Eigen::Index n = A.rows();
+  if (A.cols() != n || k < 0 || k > n) return false;
+  MatrixXd S = A;
+  G.setZero(n, k);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    Eigen::Index p = 0;
+    const double d = S.diagonal().maxCoeff(&p);
+    if (!(d > 0.0)) return false;
+    G.col(j) = S.col(p) / std::sqrt(d);
+    S.noalias() -= G.col(j) * G.col(j).transpose();
+  }
   return true;
 }
 

@@ -145,9 +145,7 @@ class SteadyStateKalmanCore {
     build_augmented(m, F, G);
     MatrixXd H = MatrixXd::Zero(ny_, x_);
     H.leftCols(z_) = Hz_;
-    MatrixXd Qw = MatrixXd::Zero(x_, x_);
-    Qw.topLeftCorner(z_, z_) = n.Qz();
-    Qw.bottomRightCorner(q_, q_) = n.Cf();
+    const MatrixXd Qw = augmented_process_noise(n.Qz(), n.Cf());
     dare_ = solve_filter_dare(F, H, Qw, MatrixXd(n.R()), o.max_doubling_iterations, o.tolerance, o.residual_tolerance);
     if (dare_.status != Status::ok) return status_ = dare_.status;
     K_ = dare_.K;
