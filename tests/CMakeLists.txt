@@ -10,6 +10,10 @@ function(proprio_add_gtest name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main proprio_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # A test program's own code is checked, not timed (speed is measured in bench/ at full
+  # optimisation): -O1 instantiates the estimators it builds at a fraction of -O3's compile
+  # time. The libraries it tests (proprio_codegen, a generated estimators library) keep theirs.
+  target_compile_options(${name} PRIVATE -O1)
   if(ARG_LABELS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
   else()

@@ -1,5 +1,11 @@
 # Online (header-only) tests: one gtest program per *_test.cpp; *_long_test.cpp is labelled
 # "long" (outside the default run). Test model types live in models/.
+# The test models' numerical helpers (models/models.cpp), compiled once for every test that
+# includes models/*.hpp (the benchmarks compile models.cpp into each program, with its flags).
+add_library(proprio_test_models STATIC models/models.cpp)
+target_include_directories(proprio_test_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(proprio_test_models PUBLIC proprio::proprio PRIVATE proprio_warnings)
+
 file(GLOB PROPRIO_ONLINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
   get_filename_component(name ${src} NAME_WE)
@@ -7,11 +13,7 @@ foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
   if(name MATCHES "_long_test$")
     set(labels long)
   endif()
-  proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio LABELS ${labels})
-  target_include_directories(online_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # These programs instantiate the strategies at many fixed sizes; -O1 keeps their build time
-  # reasonable on 2 cores (speed is measured in bench/online at full optimisation, not here).
-  target_compile_options(online_${name} PRIVATE -O1)
+  proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio proprio_test_models LABELS ${labels})
 endforeach()
 # The allocation test also runs Eigen's own guard: any heap allocation inside Eigen while
 # set_is_malloc_allowed(false) is in force aborts the test.

@@ -8,7 +8,8 @@
 // (MATH.md (4.3)). Output node: the tip. Transfers T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (§8).
 #pragma once
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/LU>
 
 #include <tuple>
 
@@ -19,55 +20,21 @@ namespace proprio_test {
 struct ChainFull {
   static constexpr int nodes = 10, n = 30, r = 9;
   Eigen::MatrixXd M, K, C, H;
-  static const ChainFull& get() {
-    static const ChainFull c = [] {
-      ChainFull f;
-      Eigen::MatrixXd K1 = Eigen::MatrixXd::Zero(nodes, nodes);
-      for (int i = 0; i < nodes; ++i) {
-        K1(i, i) = (i == nodes - 1) ? 1.0 : 2.0;
-        if (i + 1 < nodes) K1(i, i + 1) = K1(i + 1, i) = -1.0;
-      }
-      const Eigen::Vector3d kdir(1.0, 1.7, 2.9);
-      f.K = Eigen::MatrixXd::Zero(n, n);
-      for (int a = 0; a < nodes; ++a)
-        for (int b = 0; b < nodes; ++b)
-          for (int d = 0; d < 3; ++d) f.K(3 * a + d, 3 * b + d) = 2000.0 * kdir(d) * K1(a, b);
-      f.M = 0.05 * Eigen::MatrixXd::Identity(n, n);
-      f.C = 0.8 * f.M + 1e-4 * f.K;
-      const int plates[2][3] = {{1, 2, 3}, {6, 7, 8}};  // 0-based nodes
-      f.H = Eigen::MatrixXd::Zero(12, n);
-      for (int m = 0; m < 2; ++m)
-        for (int d = 0; d < 3; ++d) {
-          f.H(6 * m + d, 3 * plates[m][0] + d) = 1.0;
-          f.H(6 * m + d, 3 * plates[m][1] + d) = -1.0;
-          f.H(6 * m + 3 + d, 3 * plates[m][1] + d) = 1.0;
-          f.H(6 * m + 3 + d, 3 * plates[m][2] + d) = -1.0;
-        }
-      return f;
-    }();
-    return c;
-  }
+  static const ChainFull& get();  // models.cpp
   static Eigen::MatrixXd Ae(int node) {
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, 3);
     A.block(3 * node, 0, 3, 3).setIdentity();
     return A;
   }
-  /// Ritz basis of the case loading `node`.
-  static Eigen::MatrixXd basis(int node) {
-    const ChainFull& f = get();
-    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(f.K, f.M);
-    Eigen::MatrixXd V(n, r);
-    V.leftCols(6) = es.eigenvectors().leftCols(6);
-    V.rightCols(3) = f.K.llt().solve(Ae(node));
-    // M-orthonormalize (Gram-Schmidt in the M inner product, twice for stability)
-    for (int pass = 0; pass < 2; ++pass)
-      for (int j = 0; j < r; ++j) {
-        for (int i = 0; i < j; ++i) V.col(j) -= (V.col(i).transpose() * f.M * V.col(j)).value() * V.col(i);
-        V.col(j) /= std::sqrt((V.col(j).transpose() * f.M * V.col(j)).value());
-      }
-    return V;
-  }
+  /// Ritz basis of the case loading `node` (models.cpp).
+  static Eigen::MatrixXd basis(int node);
 };
+
+/// The reduced model of the case loading `node` (models.cpp): Mr, Cr, Kr, Brf by the case's basis,
+/// the (3.5) projection gain of the full-order Phi = K^-1 A_e, the tip as the output node.
+proprio::DynamicModel chain_case_model(int node, int contact_case, double dt);
+/// T_ji = (U_j^T M U_j)^-1 U_j^T M U_i of §8 between the cases loading these nodes (models.cpp).
+Eigen::MatrixXd chain_transfer(int to_node, int from_node);
 
 template <int Node, int Index>
 struct ChainCase : ModelFromData<ChainCase<Node, Index>, 9, 3, 0, 1> {
@@ -77,23 +44,7 @@ struct ChainCase : ModelFromData<ChainCase<Node, Index>, 9, 3, 0, 1> {
   static constexpr int contact_case = Index;
   static constexpr int node = Node;
   static const Data& data() {
-    static const Data d = [] {
-      const ChainFull& f = ChainFull::get();
-      const Eigen::MatrixXd U = ChainFull::basis(Node), Ae = ChainFull::Ae(Node);
-      Data m;
-      m.dt = dt;
-      m.Mr = U.transpose() * f.M * U;
-      m.Kr = U.transpose() * f.K * U;
-      m.Cr = U.transpose() * f.C * U;
-      m.Brf = U.transpose() * Ae;
-      m.Brp.setZero();
-      const Eigen::MatrixXd Phi = f.K.llt().solve(Ae);
-      m.projection_gain = (Phi.transpose() * Phi).ldlt().solve(Phi.transpose() * U);
-      m.U1_out = U.middleRows(3 * (ChainFull::nodes - 1), 3);
-      m.Phi_out = Phi.middleRows(3 * (ChainFull::nodes - 1), 3);
-      pmi_discretize(m);
-      return m;
-    }();
+    static const Data d = fixed_model<Data>(chain_case_model(Node, Index, dt));
     return d;
   }
   static const Eigen::MatrixXd& U() {
@@ -128,9 +79,7 @@ struct ChainCases {
   static Eigen::Matrix<double, 9, 9> transfer() {
     using T = std::tuple_element_t<To, models>;
     using F = std::tuple_element_t<From, models>;
-    const Eigen::MatrixXd& M = ChainFull::get().M;
-    const Eigen::MatrixXd Ut = T::U(), Uf = F::U();
-    return (Ut.transpose() * M * Ut).ldlt().solve(Ut.transpose() * M * Uf);
+    return chain_transfer(T::node, F::node);
   }
 };
 
@@ -140,19 +89,8 @@ struct ChainSimulator {
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
   Eigen::VectorXd x, v;
   double T;
-  explicit ChainSimulator(double dt) : T(dt) {
-    const ChainFull& f = ChainFull::get();
-    M1 = f.M / T + f.C / 2.0 + f.K * T / 4.0;
-    M2 = -f.M / T + f.C / 2.0 + f.K * T / 4.0;
-    lu.compute(M1);
-    x = Eigen::VectorXd::Zero(ChainFull::n);
-    v = Eigen::VectorXd::Zero(ChainFull::n);
-  }
-  void step(const Eigen::VectorXd& u) {
-    const Eigen::VectorXd vn = lu.solve(u - M2 * v - ChainFull::get().K * x);
-    x += T / 2.0 * (v + vn);
-    v = vn;
-  }
+  explicit ChainSimulator(double dt);  // models.cpp
+  void step(const Eigen::VectorXd& u);
   /// y = [H v; H x] (rates first, MATH.md (3.12)).
   Eigen::Matrix<double, 24, 1> measure() const {
     const Eigen::MatrixXd& H = ChainFull::get().H;

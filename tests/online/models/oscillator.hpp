@@ -7,25 +7,16 @@
 
 namespace proprio_test {
 
+/// The oscillator's matrices (models.cpp): Mr, Kr literals, Rayleigh Cr = 0.5 Mr + 0.002 Kr
+/// (MATH.md §1), Brf = (1, 0.4), outputs U1_out, the rest by pmi_discretize().
+proprio::DynamicModel oscillator_model(double dt);
+
 struct Oscillator : ModelFromData<Oscillator, 2, 1, 0, 1> {
   static constexpr double dt = 1e-3;
   static constexpr const char* name = "oscillator";
   static constexpr int contact_case = 0;
   static const Data& data() {
-    static const Data d = [] {
-      Data m;
-      m.dt = dt;
-      m.Mr << 2.0, 0.3, 0.3, 1.0;
-      m.Kr << 400.0, -50.0, -50.0, 900.0;
-      m.Cr = 0.5 * m.Mr + 0.002 * m.Kr;  // Rayleigh, MATH.md §1
-      m.Brf << 1.0, 0.4;
-      m.Brp.setZero();
-      m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
-      m.U1_out << 1.0, 0.5, 0.2, -0.3, 0.0, 1.0;
-      m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
-      pmi_discretize(m);
-      return m;
-    }();
+    static const Data d = fixed_model<Data>(oscillator_model(dt));
     return d;
   }
 };

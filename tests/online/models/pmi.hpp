@@ -1,34 +1,37 @@
 // Test models: PMI discretization of a reduced model (MATH.md §4) and a CRTP base turning a
-// proprio::ModelData built once at run time into a type satisfying the model concept.
+// proprio::ModelData built once at run time into a type satisfying the model concept. The
+// numerical helpers are compiled once, in models.cpp (library proprio_test_models), not in every
+// test's translation unit.
 #pragma once
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include "proprio/model.hpp"
 
 namespace proprio_test {
 
-/// MATH.md §4: A1, Af, Ap from Mr, Cr, Kr, Brf = U_1^T A_e, Brp = U_1^T B_p and T.
-template <class MD>
-void pmi_discretize(MD& d) {
-  const Eigen::Index r = d.Mr.rows();
-  const double T = d.dt;
-  const Eigen::MatrixXd Mr = d.Mr, Cr = d.Cr, Kr = d.Kr;
-  const Eigen::MatrixXd R1 = Mr / T + Cr / 2.0 + Kr * T / 4.0;
-  const Eigen::MatrixXd R2 = -Mr / T + Cr / 2.0 + Kr * T / 4.0;
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(R1);
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(r, r);
-  const Eigen::MatrixXd R1R2 = lu.solve(R2), R1K = lu.solve(Kr);
-  Eigen::MatrixXd A1(2 * r, 2 * r);
-  A1 << -R1R2, -R1K, (T / 2.0) * (I - R1R2), I - (T / 2.0) * R1K;
-  const Eigen::MatrixXd Bf = lu.solve(Eigen::MatrixXd(d.Brf));
-  const Eigen::MatrixXd Bp = lu.solve(Eigen::MatrixXd(d.Brp));
-  Eigen::MatrixXd Af(2 * r, Bf.cols()), Ap(2 * r, Bp.cols());
-  Af << Bf, (T / 2.0) * Bf;
-  Ap << Bp, (T / 2.0) * Bp;
-  d.A1 = A1;
-  d.Af = Af;
-  d.Ap = Ap;
+/// MATH.md §4: A1, Af, Ap from Mr, Cr, Kr, Brf = U_1^T A_e, Brp = U_1^T B_p and T (models.cpp).
+void pmi_discretize(proprio::DynamicModel& d);
+
+/// The same for fixed-size model data (through the dynamic-size one: one compiled path).
+template <int R, int Q, int P, int NO>
+void pmi_discretize(proprio::ModelData<R, Q, P, NO>& d) {
+  proprio::DynamicModel m;
+  m.Mr = d.Mr; m.Cr = d.Cr; m.Kr = d.Kr; m.Brf = d.Brf; m.Brp = d.Brp; m.dt = d.dt;
+  pmi_discretize(m);
+  d.A1 = m.A1;
+  d.Af = m.Af;
+  d.Ap = m.Ap;
+}
+
+/// Copies dynamic model data into fixed-size data (sizes must match).
+template <class Data>
+Data fixed_model(const proprio::DynamicModel& d) {
+  Data m;
+  m.A1 = d.A1; m.Af = d.Af; m.Ap = d.Ap; m.Mr = d.Mr; m.Cr = d.Cr; m.Kr = d.Kr;
+  m.Brf = d.Brf; m.Brp = d.Brp; m.projection_gain = d.projection_gain;
+  m.U1_out = d.U1_out; m.Phi_out = d.Phi_out; m.dt = d.dt; m.contact_case = d.contact_case;
+  return m;
 }
 
 /// Gives a model type the static member functions of the concept from `D::data()`.
@@ -50,10 +53,7 @@ struct ModelFromData {
 };
 
 /// Reduced-space quasi-static projection gain (Phi_r^T Phi_r)^-1 Phi_r^T with Phi_r = Kr^-1 Brf:
-/// the (3.5) projection for a model whose U_1 is orthonormal.
-inline Eigen::MatrixXd reduced_projection_gain(const Eigen::MatrixXd& Kr, const Eigen::MatrixXd& Brf) {
-  const Eigen::MatrixXd Phi = Kr.llt().solve(Brf);
-  return Phi.completeOrthogonalDecomposition().pseudoInverse();
-}
+/// the (3.5) projection for a model whose U_1 is orthonormal (models.cpp).
+Eigen::MatrixXd reduced_projection_gain(const Eigen::MatrixXd& Kr, const Eigen::MatrixXd& Brf);
 
 }  // namespace proprio_test
