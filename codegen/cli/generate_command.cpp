@@ -3,6 +3,7 @@
 // Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
 // nothing is written: the headers under DIR are compared numerically with a fresh generation
 // (exit status 1 and the first difference when they are not current).
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -62,8 +63,10 @@ void add_generate_command(CLI::App& app) {
       throw codegen::GenerateError("--estimators-source needs at least one --instantiate CASE:STRATEGY");
     if (!library.empty() && !estimators_source->empty()) {
       // the source goes where the build system expects it (an absolute path, or one relative to the cwd)
-      codegen::EmittedFile& source = library.back();
-      source.path = std::filesystem::absolute(*estimators_source).lexically_normal();
+      const auto source = std::find_if(library.begin(), library.end(),
+                                       [](const codegen::EmittedFile& f) { return f.path.extension() == ".cpp"; });
+      if (source == library.end()) throw codegen::GenerateError("internal: the estimators library has no .cpp file");
+      source->path = std::filesystem::absolute(*estimators_source).lexically_normal();
     }
     files.insert(files.end(), library.begin(), library.end());
     show_progress("");
