@@ -14,11 +14,10 @@ function(proprio_add_gtest name)
   # optimisation): -O1 instantiates the estimators it builds at a fraction of -O3's compile
   # time. The libraries it tests (proprio_codegen, a generated estimators library) keep theirs.
   target_compile_options(${name} PRIVATE -O1)
-  if(ARG_LABELS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
-  endif()
+  # A test suite whose name ends in "Long" (TEST(SoakLong, ...)) is labelled "long", outside the
+  # default run (ctest -LE long); the program's other tests carry LABELS.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Long.*" PROPERTIES LABELS "${ARG_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "*Long.*" PROPERTIES LABELS long)
 endfunction()
 
 file(GLOB PROPRIO_TEST_AREAS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)

@@ -1,13 +1,9 @@
 # Offline toolchain tests: one gtest program per <module>_test.cpp, mirroring codegen/src.
-# Labels: "codegen"; a test file named *_long_test.cpp is labelled "long" (outside the default run).
+# Labels: "codegen"; suites named *Long are labelled "long" (outside the default run).
 file(GLOB PROPRIO_CODEGEN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS PROPRIO_CODEGEN_TESTS)
   get_filename_component(name ${src} NAME_WE)
-  set(labels codegen)
-  if(name MATCHES "_long_test$")
-    set(labels long)
-  endif()
-  proprio_add_gtest(codegen_${name} ${src} LIBS proprio_codegen LABELS ${labels})
+  proprio_add_gtest(codegen_${name} ${src} LIBS proprio_codegen LABELS codegen)
   target_include_directories(codegen_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(codegen_${name} PRIVATE
     PROPRIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

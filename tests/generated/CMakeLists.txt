@@ -1,7 +1,7 @@
 # Generated code (issue 5, docs/codegen.md). Label "generated".
 #  - proprio_generate() at build time on small robots (data/), used by model_test;
 #  - every header of the committed generated/ and of the build-time robots compiles alone with
-#    -Wall -Wextra -Wpedantic -Werror (one translation unit per header);
+#    -Wall -Wextra -Wpedantic -Werror (one test and translation unit per header);
 #  - an unobservable sensor set is refused at compile time (unobservable_ko.cpp);
 #  - the committed generated/ is current (`proprio generate --check`, tolerance in docs/codegen.md).
 if(NOT TARGET proprio_cli)
@@ -36,26 +36,25 @@ endif()
 file(GLOB_RECURSE committed RELATIVE ${PROJECT_SOURCE_DIR}/generated CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/generated/proprio/robots/*.hpp)
 set(tiny_headers tiny.hpp info.hpp cases.hpp mid.hpp tip.hpp full/mesh.hpp full/mid.hpp full/tip.hpp)
-set(alone_sources "")
+# One test per header (tests/online/compile_header.cmake: its own translation unit, included
+# twice, -Wall -Wextra -Wpedantic -Werror, syntax only), so that ctest runs them in parallel.
+# The first include directory is the header's own (its warnings fire), the others are system.
+get_target_property(PROPRIO_GEN_EIGEN Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+function(proprio_generated_header_test header own)
+  string(MAKE_C_IDENTIFIER ${header} id)
+  add_test(NAME generated.header_alone.${id}
+           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSTD=17 -DHEADER=${header}
+                   "-DINCLUDES=${own}$<SEMICOLON>${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_GEN_EIGEN}"
+                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/alone
+                   -P ${PROJECT_SOURCE_DIR}/tests/online/compile_header.cmake)
+  set_tests_properties(generated.header_alone.${id} PROPERTIES LABELS "generated;headers")
+endfunction()
 foreach(h IN LISTS committed)
-  list(APPEND alone_headers ${h})
+  proprio_generated_header_test(${h} ${PROJECT_SOURCE_DIR}/generated)
 endforeach()
 foreach(h IN LISTS tiny_headers)
-  list(APPEND alone_headers proprio/robots/tiny/${h})
+  proprio_generated_header_test(proprio/robots/tiny/${h} ${CMAKE_CURRENT_BINARY_DIR}/proprio_generated_tiny)
 endforeach()
-foreach(h IN LISTS alone_headers)
-  string(MAKE_C_IDENTIFIER ${h} id)
-  set(src ${CMAKE_CURRENT_BINARY_DIR}/alone/${id}.cpp)
-  file(CONFIGURE OUTPUT ${src} CONTENT "#include \"${h}\"\n" @ONLY)
-  list(APPEND alone_sources ${src})
-endforeach()
-add_library(generated_headers_alone OBJECT EXCLUDE_FROM_ALL ${alone_sources})
-target_link_libraries(generated_headers_alone PRIVATE proprio::proprio proprio_generated_tiny)
-# -O0: the point is self-containment and warnings, not the code (the headers are data)
-target_compile_options(generated_headers_alone PRIVATE -O0 -Wall -Wextra -Wpedantic -Werror)
-add_test(NAME generated.headers_compile_alone
-  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target generated_headers_alone)
-set_tests_properties(generated.headers_compile_alone PROPERTIES LABELS generated TIMEOUT 900)
 
 # ---- an unobservable sensor set does not compile ---------------------------------------------------
 add_executable(generated_unobservable_ko EXCLUDE_FROM_ALL unobservable_ko.cpp)

@@ -1,5 +1,5 @@
-# Online (header-only) tests: one gtest program per *_test.cpp; *_long_test.cpp is labelled
-# "long" (outside the default run). Test model types live in models/.
+# Online (header-only) tests: one gtest program per *_test.cpp; suites named *Long are labelled
+# "long" (outside the default run, tests/CMakeLists.txt). Test model types live in models/.
 # The test models' numerical helpers (models/models.cpp), compiled once for every test that
 # includes models/*.hpp (the benchmarks compile models.cpp into each program, with its flags).
 add_library(proprio_test_models STATIC models/models.cpp)
@@ -9,11 +9,7 @@ target_link_libraries(proprio_test_models PUBLIC proprio::proprio PRIVATE propri
 file(GLOB PROPRIO_ONLINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
   get_filename_component(name ${src} NAME_WE)
-  set(labels online)
-  if(name MATCHES "_long_test$")
-    set(labels long)
-  endif()
-  proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio proprio_test_models LABELS ${labels})
+  proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio proprio_test_models LABELS online)
 endforeach()
 # The allocation test also runs Eigen's own guard: any heap allocation inside Eigen while
 # set_is_malloc_allowed(false) is in force aborts the test.

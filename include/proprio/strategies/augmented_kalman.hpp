@@ -42,7 +42,7 @@
 // (masked IMUs, compress_measurement = false) keeps the Joseph form above. The two agree to
 // rounding (tested, also across the forced update after a jump); the soak tests check that P
 // stays symmetric positive definite on this path (10^5 steps by default, 10^7 in
-// online_soak_long_test).
+// the suite SoakLong of online_soak_test).
 // Masked IMUs: the general path zeroes their rows of H and the innovation and replaces their block
 // of R by the identity, which is exactly the update with those rows removed.
 // Outliers: chi-square gate on nu^T S^-1 nu (dof = active rows); a rejected sample keeps the
