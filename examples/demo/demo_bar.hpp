@@ -1,7 +1,11 @@
 // proprio-demo, bar studies (thesis §4.1), shared between demo_bar.cpp (the static estimator on
-// one segment) and demo_bar_moving.cpp (the contact moving between segments; the 10-case bank is
-// in its own translation unit because it is the slowest code of the program to compile).
+// one segment), demo_bar_moving.cpp (the contact moving between segments) and demo_bar_bank.cpp
+// (the 10-case static bank on the same record, in a translation unit of its own because, with the
+// moving-contact estimator, it is the slowest code of the program to compile).
 #pragma once
+
+#include <array>
+#include <vector>
 
 #include "demo.hpp"
 #include "demo_estimation.hpp"
@@ -35,6 +39,52 @@ inline constexpr double kMovingRateNoiseScale = 1000.0;
 // smallest lead over the segments past the first IMU (seg3-seg9); 10x puts seg4 ahead of a load
 // on seg3.
 inline constexpr double kMovingForcePrior = 30.0;
+
+template <std::size_t I>
+using CaseModel = std::tuple_element_t<I, bar::cases::models>;
+template <std::size_t I>
+using CaseSensors = std::tuple_element_t<I, bar::cases::sensors>;
+
+/// The moving-contact record: the IMU measurements and masks of every sample and the true
+/// displacements of the output nodes, with the inputs that drove the ground truth.
+struct BarRecord {
+  using Measurement = ImuFrontEnd<bar::info, StudySensors>::Measurement;
+  const codegen::InputSeries* inputs = nullptr;
+  std::vector<Measurement> ys;
+  std::vector<ImuMask> masks;
+  std::vector<Eigen::VectorXd> x_out;
+};
+/// Each case's best challenger lead over the active filter (MovingContactEstimator::leads()).
+using BarLeads = std::array<double, bar::cases::count>;
+
+/// An estimator on the record, as the real-time loop would run it; the leads too when the
+/// estimator has them and `leads` is given.
+template <class Est>
+Trace replay_record(Est& est, const BarRecord& rec, std::vector<BarLeads>* leads = nullptr) {
+  const codegen::InputSeries& inputs = *rec.inputs;
+  Trace tr;
+  tr.dt = inputs.dt;
+  for (std::size_t k = 0; k < rec.ys.size(); ++k) {
+    Status st = Status::ok;
+    tr.latency_ns.push_back(timed_ns([&] { st = est.step(rec.ys[k], rec.masks[k]); }));
+    tr.status.push_back(static_cast<int>(st));
+    tr.t.push_back(inputs.time(static_cast<long>(k)));
+    tr.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
+    tr.force_est.push_back(est.force());
+    tr.shape_err2.push_back((rec.x_out[k] - est.node_displacements()).squaredNorm());
+    tr.shape_norm2.push_back(rec.x_out[k].squaredNorm());
+    tr.case_true.push_back(inputs.contact[k]);
+    tr.case_est.push_back(static_cast<int>(est.active_case()));
+    if constexpr (requires { est.leads(); })
+      if (leads) leads->push_back(est.leads());
+  }
+  return tr;
+}
+
+/// For comparison with the moving-contact estimator: the SwitchingEstimator over the 10 static
+/// estimators (options `so`, heading-drift term, identification force prior) on the record
+/// (demo_bar_bank.cpp).
+Trace bar_bank_replay(const BarRecord& rec, const SwitchingOptions& so, double heading_drift_rad, double force_sigma);
 
 /// Random force amplitude (RMS per component) that bends the bar's tip by `fraction` of its
 /// length in a static response (codegen::auto_force_rms scales by the bounding-box diagonal).

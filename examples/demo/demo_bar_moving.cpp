@@ -2,7 +2,7 @@
 // abruptly between segments; the MovingContactEstimator over the 10 generated cases
 // (include/proprio/moving_contact.hpp, docs/math.md §8b) identifies the segment and estimates the
 // force and shape. The SwitchingEstimator bank over the 10 static estimators (identify mode) runs
-// on the same record for comparison.
+// on the same record for comparison (demo_bar_bank.cpp).
 #include "demo_bar.hpp"
 
 #include "proprio/moving_contact.hpp"
@@ -11,40 +11,14 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <type_traits>
 
 namespace proprio::demo {
 namespace {
 
-template <class Model, class Sensors>
-using BankEstimator = Estimator<Model, Sensors, NoiseFor<Model, Sensors>, strategies::StaticLeastSquares>;
-
-template <std::size_t I>
-using CaseModel = std::tuple_element_t<I, bar::cases::models>;
-template <std::size_t I>
-using CaseSensors = std::tuple_element_t<I, bar::cases::sensors>;
-
-template <std::size_t I>
-BankEstimator<CaseModel<I>, CaseSensors<I>> bank_member(double heading_drift_rad, double force_sigma) {
-  StaticLeastSquaresOptions o;
-  o.lambda = CaseSensors<I>::lambda;
-  o.compute_likelihood = true;  // the quasi-static likelihood ratio: the identification score
-  o.identification_force_sigma = force_sigma;
-  auto noise = default_noise<CaseModel<I>, CaseSensors<I>>();
-  if (heading_drift_rad > 0.0) noise = with_heading_drift<bar::info, CaseModel<I>, CaseSensors<I>>(noise, heading_drift_rad);
-  return BankEstimator<CaseModel<I>, CaseSensors<I>>(noise, o);
-}
-
-// The bank reports the active case's force in x, y, z only if no case removed a direction.
+// The cases report their force in x, y, z only if no case removed a direction.
 template <std::size_t... I>
 bool every_case_estimates_xyz(std::index_sequence<I...>) {
   return (CaseModel<I>::force_basis().isIdentity() && ...);
-}
-
-template <std::size_t... I>
-auto make_bank(std::index_sequence<I...>, const SwitchingOptions& options, double heading_drift_rad, double force_sigma) {
-  using Bank = SwitchingEstimator<bar::cases, BankEstimator<CaseModel<I>, CaseSensors<I>>...>;
-  return std::make_unique<Bank>(bank_member<I>(heading_drift_rad, force_sigma)..., options);
 }
 
 // The MovingContactEstimator's noise for one case (docs/demo.md, "Moving contact"): the
@@ -126,44 +100,21 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   // 1. The ground truth and the IMU measurements, recorded (shape at the generated output nodes:
   //    the IMU plates and segment centres, which every case's U1_out covers).
   const std::vector<int> out_nodes = output_nodes<bar::info>();
-  using Measurement = ImuFrontEnd<bar::info, StudySensors>::Measurement;
-  std::vector<Measurement> ys;
-  std::vector<ImuMask> masks;
-  std::vector<Eigen::VectorXd> x_out;
+  BarRecord rec;
+  rec.inputs = &inputs;
   run_ground_truth(run.model, inputs, [&](long, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
-    ys.push_back(imu.measure(x, v, a, inputs.dt));
-    masks.push_back(imu.mask());
+    rec.ys.push_back(imu.measure(x, v, a, inputs.dt));
+    rec.masks.push_back(imu.mask());
     Eigen::VectorXd xo(3 * static_cast<Eigen::Index>(out_nodes.size()));
     for (std::size_t o = 0; o < out_nodes.size(); ++o)
       xo.segment<3>(3 * static_cast<Eigen::Index>(o)) = node_displacement(run.model, out_nodes[o], x);
-    x_out.push_back(std::move(xo));
+    rec.x_out.push_back(std::move(xo));
   }, /*from_static_equilibrium=*/true);
 
   const Eigen::MatrixXd visible = visible_force_directions<StudyCase, StudySensors>(force_rms).first;
   if (!every_case_estimates_xyz(std::make_index_sequence<bar::cases::count>{}))
     throw codegen::Error("bar moving contact: a case removed a force direction (force_basis() is not the identity), so the "
                          "cases' forces are not comparable component by component");
-  using Leads = std::array<double, bar::cases::count>;
-  // 2. An estimator on the record, as the real-time loop would run it.
-  auto replay = [&](auto& est, std::vector<Leads>* leads) {
-    Trace tr;
-    tr.dt = inputs.dt;
-    for (std::size_t k = 0; k < ys.size(); ++k) {
-      Status st = Status::ok;
-      tr.latency_ns.push_back(timed_ns([&] { st = est.step(ys[k], masks[k]); }));
-      tr.status.push_back(static_cast<int>(st));
-      tr.t.push_back(inputs.time(static_cast<long>(k)));
-      tr.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
-      tr.force_est.push_back(est.force());
-      tr.shape_err2.push_back((x_out[k] - est.node_displacements()).squaredNorm());
-      tr.shape_norm2.push_back(x_out[k].squaredNorm());
-      tr.case_true.push_back(inputs.contact[k]);
-      tr.case_est.push_back(static_cast<int>(est.active_case()));
-      if constexpr (std::is_same_v<std::decay_t<decltype(est)>, Detector>)
-        if (leads) leads->push_back(est.leads());
-    }
-    return tr;
-  };
   // The reported setting first, then its sensitivity (docs/demo.md).
   MovingContactOptions base;
   base.initial_case = static_cast<std::size_t>(schedule.front());
@@ -185,11 +136,11 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   }
   nlohmann::json sweep = nlohmann::json::array();
   Trace tr;
-  std::vector<Leads> leads;
+  std::vector<BarLeads> leads;
   for (std::size_t i = 0; i < settings.size(); ++i) {
     auto est = make_detector(std::make_index_sequence<bar::cases::count>{}, settings[i].options, settings[i].rate_scale, visible);
     if (est->status() != Status::ok) throw codegen::Error(std::string("bar moving-contact estimator: ") + to_string(est->status()));
-    Trace t = replay(*est, i == 0 ? &leads : nullptr);
+    Trace t = replay_record(*est, rec, i == 0 ? &leads : nullptr);
     nlohmann::json m = identification_metrics(t, 0.05);
     m.update(setting_json(settings[i]));
     m["force_rel_rms_error"] = force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s)["force_rel_rms_error"]["total"];
@@ -207,9 +158,7 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
     so.score = SwitchingOptions::Score::forgotten;
     so.forgetting = 0.995;
     so.hysteresis = 5.0;
-    auto bank = make_bank(std::make_index_sequence<bar::cases::count>{}, so, kHeadingDriftRad, kMovingForcePrior * force_rms);
-    if (bank->status() != Status::ok) throw codegen::Error(std::string("bar switching estimator: ") + to_string(bank->status()));
-    Trace t = replay(*bank, nullptr);
+    const Trace t = bar_bank_replay(rec, so, kHeadingDriftRad, kMovingForcePrior * force_rms);
     bank_metrics = identification_metrics(t, 0.05);
     bank_metrics["force_rel_rms_error"] = force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s)["force_rel_rms_error"]["total"];
     bank_metrics["estimator"] = "SwitchingEstimator, 10 StaticLeastSquares cases, identify mode (forgotten 0.995, hysteresis 5, force prior)";
@@ -257,7 +206,7 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
     std::vector<Curve> curves;
     for (std::size_t c = 0; c < bar::cases::count; ++c) {
       std::vector<double> d;
-      for (const Leads& l : leads) d.push_back(std::isfinite(l[c]) ? std::clamp(l[c], -100.0, 100.0) : -100.0);
+      for (const BarLeads& l : leads) d.push_back(std::isfinite(l[c]) ? std::clamp(l[c], -100.0, 100.0) : -100.0);
       curves.push_back({bar::info::case_names[c], tr.t, std::move(d), "lines"});
     }
     res.figures.push_back(plot(fig, "bar_identification_scores",
