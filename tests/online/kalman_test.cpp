@@ -342,8 +342,10 @@ TEST(AugmentedKalman, PmiPredictionEqualsGenericPrediction) {
   });
   EXPECT_LT((a.state() - b.state()).norm(), 1e-10 * b.state().norm());
   EXPECT_LT((a.covariance() - b.covariance()).norm(), 1e-10 * b.covariance().norm());
-  // an undeclared model (the test models) is found to be PMI at construction
-  SynKF detected(syn_noise());
+  // a model that does not declare it (the oscillator) is found to be PMI at construction
+  static_assert(transition_of<Syn>() == Transition::pmi && transition_of<Oscillator>() == Transition::unknown);
+  OscKF detected(diagonal_noise<OscNoise>(1e-4, 1e-8, 10.0));
+  ASSERT_EQ(detected.status(), Status::ok);
   EXPECT_TRUE(detected.core().pmi_prediction());
 }
 

@@ -28,6 +28,7 @@ struct Synthetic : ModelFromData<Synthetic<R, Q, P, NO, Seed>, R, Q, P, NO> {
   static constexpr double dt = 1e-3;
   static constexpr const char* name = "synthetic";
   static constexpr int contact_case = 0;
+  static constexpr bool pmi_structured = true;  // pmi_discretize(), as a generated model declares it
   static const Data& data() {
     static const Data d = fixed_model<Data>(synthetic_model(R, Q, P, NO, Seed, dt));
     return d;
