@@ -33,10 +33,19 @@ void pmi_discretize(proprio::DynamicModel& d) {
   d.Ap = Ap;
 }
 
-Eigen::MatrixXd reduced_projection_gain(const Eigen::MatrixXd& Kr, const Eigen::MatrixXd& Brf) {
-  const Eigen::MatrixXd Phi = Kr.llt().solve(Brf);
-  return Phi.completeOrthogonalDecomposition().pseudoInverse();
+namespace {
+
+/// The rest of a reduced model whose U_1 is orthonormal, from Mr, Cr, Kr, Brf, Brp, U1_out and dt:
+/// Phi_r = Kr^-1 Brf, the (3.5) projection gain (Phi_r^T Phi_r)^-1 Phi_r^T (as a pseudo-inverse),
+/// Phi_out = U1_out Phi_r, and A1, Af, Ap by pmi_discretize().
+void complete_reduced_model(proprio::DynamicModel& m) {
+  const Eigen::MatrixXd Phi = m.Kr.llt().solve(m.Brf);
+  m.projection_gain = Phi.completeOrthogonalDecomposition().pseudoInverse();
+  m.Phi_out = m.U1_out * Phi;
+  pmi_discretize(m);
 }
+
+}  // namespace
 
 Eigen::MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, unsigned seed) {
   std::mt19937 gen(seed);
@@ -60,10 +69,8 @@ proprio::DynamicModel synthetic_model(int r, int q, int p, int no, unsigned seed
   m.Cr = 1.0 * m.Mr + 2e-4 * m.Kr;
   m.Brf = random_matrix(r, q, seed + 1) * 10.0;
   m.Brp = random_matrix(r, p, seed + 2) * 10.0;
-  m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
   m.U1_out = random_matrix(3 * no, r, seed + 3) * 0.01;
-  m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
-  pmi_discretize(m);
+  complete_reduced_model(m);
   return m;
 }
 
@@ -80,11 +87,9 @@ proprio::DynamicModel oscillator_model(double dt) {
   m.Brf.resize(2, 1);
   m.Brf << 1.0, 0.4;
   m.Brp.setZero(2, 0);
-  m.projection_gain = reduced_projection_gain(m.Kr, m.Brf);
   m.U1_out.resize(3, 2);
   m.U1_out << 1.0, 0.5, 0.2, -0.3, 0.0, 1.0;
-  m.Phi_out = m.U1_out * m.Kr.llt().solve(m.Brf);
-  pmi_discretize(m);
+  complete_reduced_model(m);
   return m;
 }
 

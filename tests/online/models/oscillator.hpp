@@ -8,7 +8,8 @@
 namespace proprio_test {
 
 /// The oscillator's matrices (models.cpp): Mr, Kr literals, Rayleigh Cr = 0.5 Mr + 0.002 Kr
-/// (MATH.md §1), Brf = (1, 0.4), outputs U1_out, the rest by pmi_discretize().
+/// (MATH.md §1), Brf = (1, 0.4), outputs U1_out; the projection gain, Phi_out and A1, Af, Ap
+/// follow from them.
 proprio::DynamicModel oscillator_model(double dt);
 
 struct Oscillator : ModelFromData<Oscillator, 2, 1, 0, 1> {

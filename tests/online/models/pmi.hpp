@@ -13,24 +13,15 @@ namespace proprio_test {
 /// MATH.md §4: A1, Af, Ap from Mr, Cr, Kr, Brf = U_1^T A_e, Brp = U_1^T B_p and T (models.cpp).
 void pmi_discretize(proprio::DynamicModel& d);
 
-/// The same for fixed-size model data (through the dynamic-size one: one compiled path).
-template <int R, int Q, int P, int NO>
-void pmi_discretize(proprio::ModelData<R, Q, P, NO>& d) {
-  proprio::DynamicModel m;
-  m.Mr = d.Mr; m.Cr = d.Cr; m.Kr = d.Kr; m.Brf = d.Brf; m.Brp = d.Brp; m.dt = d.dt;
-  pmi_discretize(m);
-  d.A1 = m.A1;
-  d.Af = m.Af;
-  d.Ap = m.Ap;
-}
-
 /// Copies dynamic model data into fixed-size data (sizes must match).
 template <class Data>
 Data fixed_model(const proprio::DynamicModel& d) {
   Data m;
-  m.A1 = d.A1; m.Af = d.Af; m.Ap = d.Ap; m.Mr = d.Mr; m.Cr = d.Cr; m.Kr = d.Kr;
-  m.Brf = d.Brf; m.Brp = d.Brp; m.projection_gain = d.projection_gain;
-  m.U1_out = d.U1_out; m.Phi_out = d.Phi_out; m.dt = d.dt; m.contact_case = d.contact_case;
+#define PROPRIO_TEST_COPY(name, rows, cols, rows_text, cols_text, doc) m.name = d.name;
+  PROPRIO_MODEL_MATRICES(PROPRIO_TEST_COPY)
+#undef PROPRIO_TEST_COPY
+  m.dt = d.dt;
+  m.contact_case = d.contact_case;
   return m;
 }
 
@@ -51,9 +42,5 @@ struct ModelFromData {
   static const proprio::Mat<3 * NO, R>& U1_out() { return D::data().U1_out; }
   static const proprio::Mat<3 * NO, Q>& Phi_out() { return D::data().Phi_out; }
 };
-
-/// Reduced-space quasi-static projection gain (Phi_r^T Phi_r)^-1 Phi_r^T with Phi_r = Kr^-1 Brf:
-/// the (3.5) projection for a model whose U_1 is orthonormal (models.cpp).
-Eigen::MatrixXd reduced_projection_gain(const Eigen::MatrixXd& Kr, const Eigen::MatrixXd& Brf);
 
 }  // namespace proprio_test
