@@ -8,7 +8,6 @@
 #include "proprio/moving_contact.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -115,7 +114,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   if (!every_case_estimates_xyz(std::make_index_sequence<bar::cases::count>{}))
     throw codegen::Error("bar moving contact: a case removed a force direction (force_basis() is not the identity), so the "
                          "cases' forces are not comparable component by component");
-  // The reported setting first, then its sensitivity (docs/demo.md).
+  // 2. The moving-contact estimator on the record: the reported setting first, then its
+  //    sensitivity (docs/demo.md).
   MovingContactOptions base;
   base.initial_case = static_cast<std::size_t>(schedule.front());
   base.challenger_force_sigma = 0.3 * force_mean;
@@ -149,7 +149,7 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
     if (i == 0) tr = std::move(t);
   }
   // 3. For comparison: the SwitchingEstimator over the 10 static estimators in identify mode
-  //    (the forgotten quasi-static likelihood ratio with a force prior, sessions 4-6).
+  //    (the forgotten quasi-static likelihood ratio with a force prior).
   nlohmann::json bank_metrics;
   {
     SwitchingOptions so;
