@@ -12,13 +12,24 @@
 namespace proprio::detail {
 
 /// Forces a lambda inline (GCC, Clang): the term lambdas of matvec_fixed() hold the partial sums
-/// by reference, and an outlined lambda keeps them in memory. Measured: with the prediction's two
-/// products in one set of partial sums (32 rows, r = 8), GCC outlined it and the steady-state
-/// step went from 70 to 90-110 ns.
+/// by reference, and an outlined lambda keeps them in memory (GCC outlined the prediction's
+/// two-product lambda at 32 rows; docs/performance.md).
 #if defined(__GNUC__) || defined(__clang__)
 #define PROPRIO_LAMBDA_INLINE __attribute__((always_inline))
 #else
 #define PROPRIO_LAMBDA_INLINE
+#endif
+
+/// Unrolls a loop over the (at most 4) partial sums of a matrix-vector product: unrolled, each
+/// partial's index is a constant and its accumulator a set of registers; left a loop (GCC's
+/// heuristics did so for the 27 + 2 terms of a 33-row prediction), the accumulators are an
+/// array in memory, loaded and stored around every multiply-add (docs/performance.md).
+#if defined(__clang__)
+#define PROPRIO_UNROLL_PARTIALS _Pragma("unroll 4")
+#elif defined(__GNUC__)
+#define PROPRIO_UNROLL_PARTIALS _Pragma("GCC unroll 4")
+#else
+#define PROPRIO_UNROLL_PARTIALS
 #endif
 
 /// How product_into() combines a * b with its destination.
@@ -136,11 +147,17 @@ constexpr int product_split_k(Eigen::Index rows) {
 /// dynamic-size paths both run through this, so that they round alike.
 template <class Axpy>
 EIGEN_ALWAYS_INLINE void for_each_term_by_partial(int nk, Eigen::Index n, Axpy&& axpy) noexcept {
-  Eigen::Index k = 0;
-  for (int c = 0; c < nk && c < n; ++c) axpy(c, c, true);
-  for (k = nk; k + nk <= n; k += nk)
+  const int first = static_cast<int>(std::min<Eigen::Index>(nk, n));
+  PROPRIO_UNROLL_PARTIALS
+  for (int c = 0; c < first; ++c) axpy(c, c, true);
+  Eigen::Index k = nk;
+  for (; k + nk <= n; k += nk) {
+    PROPRIO_UNROLL_PARTIALS
     for (int c = 0; c < nk; ++c) axpy(c, k + c, false);
-  for (int c = 0; k + c < n; ++c) axpy(c, k + c, false);
+  }
+  const int rest = static_cast<int>(std::max<Eigen::Index>(n - k, 0));
+  PROPRIO_UNROLL_PARTIALS
+  for (int c = 0; c < rest; ++c) axpy(c, k + c, false);
 }
 
 /// Sums the nk partial sums of product_into()'s matrix-vector path in its one order:
