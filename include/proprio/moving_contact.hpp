@@ -135,25 +135,26 @@ struct MovingCaseMatrices {
     const Eigen::Index r = Kr.rows(), q = Brf.cols(), nz = 2 * r, n = nz + q, nd = HU1.rows(), ny = R.rows();
     static_xi = Brf;
     if (!dense::spd_solve(Kr, static_xi)) return false;
-    const MatrixXd Psi = Psi_full.size() != 0 ? Psi_full : MatrixXd(HU1 * static_xi);
+    const MatrixXd Psi = Psi_full.size() != 0 ? Psi_full : dense::product(HU1, static_xi);
     F = augmented_transition(A1, Af);
     Q = augmented_process_noise(Qz, Cf);
     H.setZero(ny, n);
     if (rates) H.topLeftCorner(nd, r) = HU1;
     H.block(ny - nd, r, nd, r) = HU1;
-    H.block(ny - nd, nz, nd, q) = Psi - HU1 * static_xi;  // D_j
+    H.block(ny - nd, nz, nd, q) = Psi - dense::product(HU1, static_xi);  // D_j
     MatrixXd Lr;
     if (!dense::cholesky(R, Lr)) return false;
     Rinv = MatrixXd::Identity(ny, ny);
     dense::cholesky_solve_in_place(Lr, Rinv);
     logdet_R = dense::log_det_from_cholesky(Lr);
-    G = H.transpose() * Rinv;
-    const MatrixXd J0 = G * H;
+    G = dense::product(H.transpose(), Rinv);
+    const MatrixXd J0 = dense::product(G, H);
     J = 0.5 * (J0 + J0.transpose());
     MatrixXd RdPsi = Psi;
     if (!dense::spd_solve(R.bottomRightCorner(nd, nd), RdPsi)) return false;
     ls_force = RdPsi.transpose();
-    if (!dense::spd_solve(Psi.transpose() * RdPsi + MatrixXd::Identity(q, q) / force_prior_variance, ls_force)) return false;
+    if (!dense::spd_solve(dense::product(Psi.transpose(), RdPsi) + MatrixXd::Identity(q, q) / force_prior_variance, ls_force))
+      return false;
     return Q.allFinite() && F.allFinite() && G.allFinite() && J.allFinite() && ls_force.allFinite() && std::isfinite(logdet_R);
   }
 };

@@ -53,7 +53,7 @@ class Noise {
       return status_;
     }
     const Eigen::MatrixXd h = hu2;  // construction-time products at one (dynamic) size: dense.hpp
-    const Eigen::MatrixXd term = h * Eigen::VectorXd(sigma2).asDiagonal() * h.transpose();
+    const Eigen::MatrixXd term = detail::dense::product(h * Eigen::VectorXd(sigma2).asDiagonal(), h.transpose());
     R_.block(layout.displacement_row(0), layout.displacement_row(0), nd, nd) += intensity * term;
     if (layout.rates) R_.block(0, 0, nd, nd) += rate_intensity * term;
     status_ = validate();

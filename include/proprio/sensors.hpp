@@ -124,7 +124,7 @@ Eigen::Matrix<double, DH::RowsAtCompileTime, DB::ColsAtCompileTime> reduced_stat
     const Eigen::MatrixBase<DH>& HU1, const Eigen::MatrixBase<DK>& Kr, const Eigen::MatrixBase<DB>& Brf) {
   Eigen::MatrixXd x = Brf;
   if (!detail::dense::spd_solve(Kr, x)) x.setConstant(std::numeric_limits<double>::quiet_NaN());
-  return Eigen::MatrixXd(Eigen::MatrixXd(HU1) * x);
+  return detail::dense::product(HU1, x);
 }
 
 /// H U_1, the static response at the sensors and the layout of one sensor set, copied at

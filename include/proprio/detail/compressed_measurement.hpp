@@ -77,17 +77,17 @@ struct CompressedMeasurement {
     if (!dense::cholesky(R, Lr)) return Compression::noise_not_positive_definite;
     MatrixXd Hw = Hc;
     dense::lower_solve_in_place(Lr, Hw);
-    const MatrixXd info = Hw.transpose() * Hw;  // Hc^T R^-1 Hc
+    const MatrixXd info = dense::product(Hw.transpose(), Hw);  // Hc^T R^-1 Hc
     MatrixXd Li;
     if (!dense::cholesky(info, Li)) return Compression::rank_deficient;
     MatrixXd Rc0 = MatrixXd::Identity(nc, nc);
     dense::cholesky_solve_in_place(Li, Rc0);
     Rc = 0.5 * (Rc0 + Rc0.transpose());
-    const MatrixXd HwRc = Hw * Rc;
+    const MatrixXd HwRc = dense::product(Hw, Rc);
     MatrixXd CcT = HwRc;
     dense::lower_transposed_solve_in_place(Lr, CcT);  // Lr^-T Hw Rc = R^-1 Hc Rc
     Cc = CcT.transpose();
-    MatrixXd off = -(HwRc * Hw.transpose());
+    MatrixXd off = -dense::product(HwRc, Hw.transpose());
     off.diagonal().array() += 1.0;
     MatrixXd G;
     if (!dense::semidefinite_factor(0.5 * (off + off.transpose()), ny - nc, G)) return Compression::rank_deficient;

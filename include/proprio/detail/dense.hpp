@@ -9,7 +9,8 @@
 // These run once per construction, so a fixed size buys nothing: the strategies convert their
 // fixed-size inputs to MatrixXd, call these, and copy the results into their fixed-size members.
 // Each function is a template (the unused `int`) so that it is instantiated only in a
-// translation unit that constructs an estimator, and then once for all sizes. The Cholesky
+// translation unit that constructs an estimator, and then once for all sizes. Products go
+// through product() alone, for the same reason. The Cholesky
 // factor and the triangular solves are kernels.hpp's column operations, so no Eigen LLT is
 // instantiated at all; nor is any for the square root of a positive semidefinite matrix
 // (semidefinite_factor()). The two decompositions beyond them, the SVD and an LU, are in
@@ -27,6 +28,16 @@ namespace proprio::detail::dense {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+
+/// a * b (m x k times k x n) at construction: Eigen's coefficient-based product. Its blocked
+/// product would instantiate a GEMM and its GEMV fallbacks for every combination of transposed
+/// and plain operands (about a second of GCC's time each, docs/performance.md) for products that
+/// run once. Any operand converts: a block or a fixed-size matrix is referenced, a transpose or
+/// another expression copied into the Ref.
+template <int = 0>
+MatrixXd product(const Eigen::Ref<const MatrixXd>& a, const Eigen::Ref<const MatrixXd>& b) {
+  return a.lazyProduct(b);
+}
 
 /// Lower Cholesky factor L (strict upper triangle zero) of a symmetric positive definite A
 /// (lower triangle read); false when A is not numerically positive definite.

@@ -11,6 +11,8 @@
 
 #include <algorithm>
 
+#include "proprio/detail/dense.hpp"
+
 namespace proprio::detail::dense {
 
 using Eigen::MatrixXd;
@@ -45,7 +47,7 @@ MatrixXd pseudo_inverse(const MatrixXd& A, Eigen::Index* rank = nullptr) {
   const ThinSvd d = thin_svd(A);
   if (rank != nullptr) *rank = d.rank;
   const Eigen::Index k = d.rank;
-  return d.V.leftCols(k) * d.s.head(k).cwiseInverse().asDiagonal() * d.U.leftCols(k).transpose();
+  return product(d.V.leftCols(k) * d.s.head(k).cwiseInverse().asDiagonal(), d.U.leftCols(k).transpose());
 }
 
 /// B <- A^-1 B for a square A (LU with partial pivoting; the DARE's (I + G X)^-1).

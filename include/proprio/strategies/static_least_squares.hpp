@@ -86,9 +86,9 @@ class StaticLeastSquaresCore {
     if (Status st = gain(Rd, Gs); st != Status::ok) return status_ = st;
     Gs_ = Gs;
     MatrixXd Gxf(r_ + q_, nd_);
-    Gxf << Gs, MatrixXd(Gf_) * Gs;
+    Gxf << Gs, dense::product(Gf_, Gs);
     Gxf_ = Gxf;
-    const MatrixXd cov_xi = Gs * Rd * Gs.transpose();
+    const MatrixXd cov_xi = dense::product(dense::product(Gs, Rd), Gs.transpose());
     cov_xi_ = cov_xi;
     if (lay_.rates) {
       Rv_ = n.R().block(0, 0, nd_, nd_);
@@ -100,7 +100,7 @@ class StaticLeastSquaresCore {
       Gv_.setZero(r_, nd_);
     }
     const MatrixXd Gf = Gf_;
-    cov_f_ = MatrixXd(Gf * cov_xi * Gf.transpose());
+    cov_f_ = dense::product(dense::product(Gf, cov_xi), Gf.transpose());
     // whitened residual operator of the quasi-static hypothesis (identification only)
     if (s.static_response.size() != 0 && s.static_response.cols() != q_) return status_ = Status::size_mismatch;
     const MatrixXd psi = s.static_response.size() != 0 ? MatrixXd(s.static_response)
@@ -109,15 +109,16 @@ class StaticLeastSquaresCore {
     MatrixXd L;
     if (!dense::cholesky(Rd, L)) return status_ = Status::invalid_noise;
     const MatrixXd Linv = dense::lower_inverse(L);
-    const MatrixXd W = Linv * psi;
+    const MatrixXd W = dense::product(Linv, psi);
     const dense::ThinSvd svd = dense::thin_svd(W);
     if (std::isinf(o.identification_force_sigma)) {
       // (I - W W^+) L^-1, W W^+ = U_k U_k^T on the k = rank(W) nonzero singular values
       const auto Uk = svd.U.leftCols(svd.rank);
-      Pres_ = MatrixXd(Linv - Uk * (Uk.transpose() * Linv));
+      Pres_ = MatrixXd(Linv - dense::product(Uk, dense::product(Uk.transpose(), Linv)));
     } else {
       const Eigen::ArrayXd s2 = (o.identification_force_sigma * svd.s.array()).square();
-      Pres_ = MatrixXd(Linv + svd.U * ((1.0 + s2).rsqrt() - 1.0).matrix().asDiagonal() * (svd.U.transpose() * Linv));
+      Pres_ = MatrixXd(Linv + dense::product(svd.U * ((1.0 + s2).rsqrt() - 1.0).matrix().asDiagonal(),
+                                            dense::product(svd.U.transpose(), Linv)));
     }
     xi_.setZero(r_); xid_.setZero(r_); f_.setZero(q_); res_.setZero(nd_); yd_.setZero(nd_); xf_.setZero(r_ + q_);
     W_.resize(nd_, nd_); Hw_.resize(nd_, r_); A_.resize(r_, r_); rhs_.resize(r_); out_.resize(U1_out_.rows());
@@ -191,7 +192,7 @@ class StaticLeastSquaresCore {
     const Eigen::MatrixXd H = HU1_;
     Eigen::MatrixXd RiH = H;
     if (!dense::spd_solve(Rb, RiH)) return Status::invalid_noise;
-    const Eigen::MatrixXd A = H.transpose() * RiH + opt_.lambda * Eigen::MatrixXd(Kr_);
+    const Eigen::MatrixXd A = dense::product(H.transpose(), RiH) + opt_.lambda * Eigen::MatrixXd(Kr_);
     G = RiH.transpose();
     if (!dense::spd_solve(A, G)) return Status::numerical_failure;  // rank(H U_1) < r, lambda = 0
     return Status::ok;

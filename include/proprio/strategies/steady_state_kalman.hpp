@@ -69,12 +69,13 @@ DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& 
                                int max_iterations = 100, double tolerance = 1e-12,
                                double residual_tolerance = 1e-8) {
   using Eigen::MatrixXd;
+  using detail::dense::product;
   DareSolution out;
   const Eigen::Index n = F.rows();
   MatrixXd RiH = H;
   if (!detail::dense::spd_solve(R, RiH)) { out.status = Status::invalid_noise; return out; }
   MatrixXd A = F.transpose();
-  MatrixXd G = H.transpose() * RiH;
+  MatrixXd G = product(H.transpose(), RiH);
   MatrixXd X = Qw;
   const MatrixXd I = MatrixXd::Identity(n, n);
   MatrixXd WAG(n, 2 * n);
@@ -82,11 +83,11 @@ DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& 
   for (int k = 0; k < max_iterations; ++k) {
     out.iterations = k + 1;
     WAG << A, G;
-    detail::dense::general_solve_in_place(I + G * X, WAG);  // (I + G X)^-1 [A G]
+    detail::dense::general_solve_in_place(I + product(G, X), WAG);  // (I + G X)^-1 [A G]
     const MatrixXd WA = WAG.leftCols(n), WG = WAG.rightCols(n);
-    const MatrixXd Xn = X + A.transpose() * X * WA;
-    G = G + A * WG * A.transpose();
-    A = A * WA;
+    const MatrixXd Xn = X + product(product(A.transpose(), X), WA);
+    G = G + product(product(A, WG), A.transpose());
+    A = product(A, WA);
     G = 0.5 * (G + G.transpose()).eval();
     const MatrixXd Xs = 0.5 * (Xn + Xn.transpose());
     const double change = (Xs - X).norm() / std::max(Xs.norm(), 1e-300);
@@ -95,18 +96,18 @@ DareSolution solve_filter_dare(const Eigen::MatrixXd& F, const Eigen::MatrixXd& 
     if (change < tolerance) { out.status = Status::ok; break; }
   }
   // Validate on the DARE itself, whatever the iteration said.
-  const MatrixXd S = H * X * H.transpose() + R;
-  const MatrixXd PHt = X * H.transpose();
+  const MatrixXd S = product(product(H, X), H.transpose()) + R;
+  const MatrixXd PHt = product(X, H.transpose());
   MatrixXd SiHP = PHt.transpose();  // S^-1 H P
   if (!detail::dense::spd_solve(S, SiHP)) { out.status = Status::numerical_failure; return out; }
-  const MatrixXd ric = F * (X - PHt * SiHP) * F.transpose() + Qw;
+  const MatrixXd ric = product(product(F, X - product(PHt, SiHP)), F.transpose()) + Qw;
   out.residual = (ric - X).norm() / std::max(X.norm(), 1e-300);
   if (out.residual > residual_tolerance) out.status = Status::not_converged;
   else if (out.status == Status::not_converged) out.status = Status::ok;  // settled below tolerance
   out.P_prior = X;
   out.S = S;
   out.K = SiHP.transpose();
-  out.P_post = X - out.K * PHt.transpose();
+  out.P_post = X - product(out.K, PHt.transpose());
   out.P_post = 0.5 * (out.P_post + out.P_post.transpose()).eval();
   return out;
 }
@@ -178,15 +179,15 @@ class SteadyStateKalmanCore {
     Ftop << m.A1, m.Af;
     MatrixXd Fs(z_ + nc_, x_);
     Fs.topRows(z_) = Ftop;
-    Fs.bottomRows(nc_) = Lci * Ftop.middleRows(c0_, nc_);
+    Fs.bottomRows(nc_) = dense::product(Lci, Ftop.middleRows(c0_, nc_));
     Fs_ = Fs;
     const MatrixXd Ap = m.Ap;
     MatrixXd Aps(z_ + nc_, p_);
     Aps.topRows(z_) = Ap;
-    Aps.bottomRows(nc_) = Lci * Ap.middleRows(c0_, nc_);
+    Aps.bottomRows(nc_) = dense::product(Lci, Ap.middleRows(c0_, nc_));
     Aps_ = Aps;
     CLc_.setZero(NCK == Eigen::Dynamic ? nc_ : NCK, ny_);
-    CLc_.topRows(nc_) = Lci * cm.Cc;
+    CLc_.topRows(nc_) = dense::product(Lci, cm.Cc);
     LwT_ = cm.LwT;
     // K_c L_c with zero rows up to XK (a multiple of 4): each of its columns is then whole
     // vector packets (15 rows took 8 + 4 + 2 + 1 entries per column, 16 take 8 + 8).
