@@ -3,10 +3,10 @@
 # factor), reduce (balanced reduction, errors, the reduction file), sensors (IMU plates,
 # placement, IMU synthesis), simulate (full-order PMI, inputs, runs), emit (generated headers),
 # io (Matrix Market, VTU, number text, progress line), linalg (the dense decompositions behind
-# plain functions, instantiated once). A module's public headers are in
-# include/proprio/codegen/ (their names as before), its private headers next to its sources; a
-# private header of another module is included by its folder ("io/number_text.hpp"). Sources are
-# picked up by glob (src/*/*.cpp): no central list to edit.
+# plain functions, instantiated once), recordings (a robot's recorded data: sensor logs). A
+# module's public headers are in include/proprio/codegen/ (their names as before), its private
+# headers next to its sources; a private header of another module is included by its folder
+# ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp): no central list to edit.
 find_package(CHOLMOD REQUIRED)
 find_package(Gmsh REQUIRED)
 find_package(Spectra REQUIRED)

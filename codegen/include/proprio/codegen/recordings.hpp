@@ -1,0 +1,75 @@
+#pragma once
+// Recordings of a robot, real or simulated (thesis chapter 5): the sensor log that the replay and
+// the identification read. Offline: the readers allocate and throw RecordingError, whose message
+// names the file, the line and the column (docs/recordings.md).
+#include <Eigen/Core>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/robot.hpp"
+
+namespace proprio::codegen {
+
+/// A recording that cannot be read: unreadable, a missing or unknown column, a cell that is not a
+/// number, time not increasing.
+class RecordingError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A CSV file of numbers under one header row of column names (comma-separated, no quoting; blanks
+/// around a cell ignored; CRLF or LF line ends). An empty cell or `nan` (any case) is NaN: a missing
+/// sample. Any other cell must be a finite decimal number.
+struct CsvTable {
+  std::string source;                        ///< the file's name, for messages
+  std::vector<std::string> columns;          ///< header, in file order, each name once
+  std::vector<std::vector<double>> values;   ///< values[column][row]
+  std::vector<int> lines;                    ///< lines[row]: the row's line in the file (1-based)
+
+  std::size_t rows() const { return lines.size(); }
+  /// Index of the column named `name`, or -1.
+  int find(std::string_view name) const;
+};
+
+/// Parse a CSV table from `in`; `source` names it in messages. Throws RecordingError naming the
+/// line and column of the first problem (no header, a repeated or empty column name, a row with
+/// another number of cells, a cell that is not a number or not finite).
+CsvTable parse_csv_table(std::istream& in, const std::string& source);
+/// parse_csv_table() of a file; also throws when the file cannot be opened.
+CsvTable read_csv_table(const std::filesystem::path& file);
+
+/// A sensor log (docs/recordings.md): sample k at time t[k] (s, strictly increasing); per IMU of
+/// the robot file, in its order, the accelerometer (m/s^2) and gyroscope (rad/s) in the IMU's body
+/// frame; per chamber, its pressure (Pa). NaN marks a missing sample (the estimator masks it).
+struct SensorLog {
+  std::vector<std::string> imus, chambers;  ///< the robot file's names, in its order
+  std::vector<double> t;
+  Eigen::MatrixXd accel;     ///< (3 imus) x samples: rows 3i..3i+2 are IMU i's ax, ay, az
+  Eigen::MatrixXd gyro;      ///< (3 imus) x samples: gx, gy, gz
+  Eigen::MatrixXd pressure;  ///< chambers x samples
+
+  std::size_t samples() const { return t.size(); }
+};
+
+/// The log's columns for `robot`, in the order write_sensor_log() writes them: `t`, then per IMU
+/// `<imu>.ax, .ay, .az, .gx, .gy, .gz`, then per chamber `<chamber>.p`.
+std::vector<std::string> sensor_log_columns(const RobotSpec& robot);
+
+/// The sensor log of `robot` in a CSV table. Columns may come in any order; every column of
+/// sensor_log_columns() must be present, and no other. Throws RecordingError naming the file and,
+/// where there is one, the line and column: a missing column (with the IMU or chamber it belongs
+/// to), a column naming no IMU or chamber of the robot, a missing or non-increasing time.
+SensorLog sensor_log_from_table(const CsvTable& table, const RobotSpec& robot);
+/// sensor_log_from_table() of read_csv_table(file).
+SensorLog read_sensor_log(const std::filesystem::path& file, const RobotSpec& robot);
+
+/// Write `log` as CSV with the columns of sensor_log_columns() (numbers exact to the bit, NaN as an
+/// empty cell), so that read_sensor_log() gives it back. Throws RecordingError when the file
+/// cannot be written or the log's sizes disagree.
+void write_sensor_log(const std::filesystem::path& file, const SensorLog& log);
+
+}  // namespace proprio::codegen

@@ -1,0 +1,146 @@
+// The sensor log (recordings.hpp, docs/recordings.md): columns for a robot, read and write.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "io/number_text.hpp"
+#include "proprio/codegen/recordings.hpp"
+
+namespace proprio::codegen {
+namespace {
+
+constexpr const char* kImuChannels[6] = {"ax", "ay", "az", "gx", "gy", "gz"};
+
+std::vector<std::string> columns_for(const std::vector<std::string>& imus, const std::vector<std::string>& chambers) {
+  std::vector<std::string> cols{"t"};
+  for (const std::string& imu : imus)
+    for (const char* ch : kImuChannels) cols.push_back(imu + "." + ch);
+  for (const std::string& c : chambers) cols.push_back(c + ".p");
+  return cols;
+}
+
+std::string name_list(const std::vector<std::string>& names) {
+  if (names.empty()) return "none";
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::vector<std::string> imu_names(const RobotSpec& robot) {
+  std::vector<std::string> out;
+  for (const ImuSpec& i : robot.sensors.imus) out.push_back(i.name);
+  return out;
+}
+
+std::vector<std::string> chamber_names(const RobotSpec& robot) {
+  std::vector<std::string> out;
+  for (const ChamberSpec& c : robot.actuation) out.push_back(c.name);
+  return out;
+}
+
+bool contains(const std::vector<std::string>& v, std::string_view s) {
+  for (const std::string& x : v)
+    if (x == s) return true;
+  return false;
+}
+
+}  // namespace
+
+std::vector<std::string> sensor_log_columns(const RobotSpec& robot) { return columns_for(imu_names(robot), chamber_names(robot)); }
+
+SensorLog sensor_log_from_table(const CsvTable& table, const RobotSpec& robot) {
+  SensorLog log;
+  log.imus = imu_names(robot);
+  log.chambers = chamber_names(robot);
+  const std::vector<std::string> expected = columns_for(log.imus, log.chambers);
+  // Every column of the file must be one the robot gives a log: an unknown one is refused by name
+  // (a misspelt IMU would otherwise read as that IMU missing throughout).
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    const std::string& name = table.columns[c];
+    if (contains(expected, name)) continue;
+    std::ostringstream s;
+    s << table.source << ": line 1, column " << c + 1 << ": `" << name << "` is not a column of robot `" << robot.name
+      << "`'s sensor log: ";
+    const std::size_t dot = name.rfind('.');
+    const std::string owner = dot == std::string::npos ? name : name.substr(0, dot);
+    const std::string channel = dot == std::string::npos ? "" : name.substr(dot + 1);
+    if (dot == std::string::npos)
+      s << "expected t, <imu>.ax/.ay/.az/.gx/.gy/.gz or <chamber>.p";
+    else if (contains(log.imus, owner))
+      s << "IMU `" << owner << "` has the channels ax, ay, az, gx, gy, gz";
+    else if (contains(log.chambers, owner))
+      s << "chamber `" << owner << "` has the channel p";
+    else
+      s << "`" << owner << "` names no IMU (" << name_list(log.imus) << ") and no chamber (" << name_list(log.chambers)
+        << ")";
+    throw RecordingError(s.str());
+  }
+  std::vector<int> index(expected.size());
+  for (std::size_t e = 0; e < expected.size(); ++e) {
+    index[e] = table.find(expected[e]);
+    if (index[e] >= 0) continue;
+    std::string whose = "the time";
+    if (e > 0 && e <= 6 * log.imus.size()) whose = "IMU `" + log.imus[(e - 1) / 6] + "`";
+    else if (e > 0) whose = "chamber `" + log.chambers[e - 1 - 6 * log.imus.size()] + "`";
+    throw RecordingError(table.source + ": no column `" + expected[e] + "` (" + whose + " of robot `" + robot.name + "`)");
+  }
+  const std::size_t n = table.rows();
+  const std::vector<double>& t = table.values[static_cast<std::size_t>(index[0])];
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string at = table.source + ": line " + std::to_string(table.lines[k]) + ", column " +
+                           std::to_string(index[0] + 1) + " (`t`)";
+    if (std::isnan(t[k])) throw RecordingError(at + ": the time is missing");
+    if (k > 0 && !(t[k] > t[k - 1]))
+      throw RecordingError(at + ": time " + detail::number_text(t[k]) + " s is not after " + detail::number_text(t[k - 1]) +
+                           " s on line " + std::to_string(table.lines[k - 1]) + " (times must increase strictly)");
+  }
+  log.t = t;
+  const Eigen::Index m = static_cast<Eigen::Index>(log.imus.size()), nc = static_cast<Eigen::Index>(log.chambers.size());
+  const Eigen::Index ns = static_cast<Eigen::Index>(n);
+  log.accel.resize(3 * m, ns);
+  log.gyro.resize(3 * m, ns);
+  log.pressure.resize(nc, ns);
+  auto column = [&](std::size_t e) { return Eigen::Map<const Eigen::RowVectorXd>(table.values[static_cast<std::size_t>(index[e])].data(), ns); };
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (int a = 0; a < 3; ++a) {
+      log.accel.row(3 * i + a) = column(static_cast<std::size_t>(1 + 6 * i + a));
+      log.gyro.row(3 * i + a) = column(static_cast<std::size_t>(1 + 6 * i + 3 + a));
+    }
+  for (Eigen::Index c = 0; c < nc; ++c) log.pressure.row(c) = column(static_cast<std::size_t>(1 + 6 * m + c));
+  return log;
+}
+
+SensorLog read_sensor_log(const std::filesystem::path& file, const RobotSpec& robot) {
+  return sensor_log_from_table(read_csv_table(file), robot);
+}
+
+void write_sensor_log(const std::filesystem::path& file, const SensorLog& log) {
+  const Eigen::Index m = static_cast<Eigen::Index>(log.imus.size()), nc = static_cast<Eigen::Index>(log.chambers.size());
+  const Eigen::Index n = static_cast<Eigen::Index>(log.t.size());
+  if (log.accel.rows() != 3 * m || log.gyro.rows() != 3 * m || log.pressure.rows() != nc || log.accel.cols() != n ||
+      log.gyro.cols() != n || log.pressure.cols() != n)
+    throw RecordingError(file.string() + ": the sensor log's sizes disagree (" + std::to_string(n) + " samples, " +
+                         std::to_string(m) + " IMUs, " + std::to_string(nc) + " chambers)");
+  std::string text;
+  const std::vector<std::string> cols = columns_for(log.imus, log.chambers);
+  for (std::size_t c = 0; c < cols.size(); ++c) text += (c ? "," : "") + cols[c];
+  text += '\n';
+  auto cell = [&](double v) {
+    text += ',';
+    if (!std::isnan(v)) detail::append_number(text, v);
+  };
+  for (Eigen::Index k = 0; k < n; ++k) {
+    detail::append_number(text, log.t[static_cast<std::size_t>(k)]);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      for (int a = 0; a < 3; ++a) cell(log.accel(3 * i + a, k));
+      for (int a = 0; a < 3; ++a) cell(log.gyro(3 * i + a, k));
+    }
+    for (Eigen::Index c = 0; c < nc; ++c) cell(log.pressure(c, k));
+    text += '\n';
+  }
+  std::ofstream out(file, std::ios::binary);
+  if (!(out << text) || !(out.flush()))
+    throw RecordingError(file.string() + ": cannot write");
+}
+
+}  // namespace proprio::codegen

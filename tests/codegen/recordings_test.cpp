@@ -1,0 +1,163 @@
+// Recordings (recordings.hpp): the CSV table and the sensor log, round trips and every bad file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "proprio/codegen/recordings.hpp"
+
+using namespace proprio::codegen;
+
+namespace {
+
+RobotSpec two_imus_one_chamber() {
+  RobotSpec r;
+  r.name = "finger";
+  r.sensors.imus = {ImuSpec{"base", {}}, ImuSpec{"tip", {}}};
+  r.actuation = {ChamberSpec{"c0", {}}};
+  return r;
+}
+
+CsvTable table(const std::string& text) {
+  std::istringstream in(text);
+  return parse_csv_table(in, "log.csv");
+}
+
+/// The message of the RecordingError that `f` throws ("" if none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const RecordingError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string header() {
+  std::string h;
+  for (const std::string& c : sensor_log_columns(two_imus_one_chamber())) h += (h.empty() ? "" : ",") + c;
+  return h;
+}
+
+std::string row(double t, const std::string& first_cell = "0.5") {
+  std::ostringstream s;
+  s << t << "," << first_cell;
+  for (int c = 1; c < 12; ++c) s << "," << c;
+  s << ",2e3";
+  return s.str();
+}
+
+}  // namespace
+
+TEST(CsvTable, ReadsNumbersAndMissingCells) {
+  const CsvTable t = table("a, b ,c\r\n1,  , NaN\r\n\r\n+2.5,-3e-2,4\n");
+  ASSERT_EQ(t.columns, (std::vector<std::string>{"a", "b", "c"}));
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.lines, (std::vector<int>{2, 4}));
+  EXPECT_EQ(t.values[0][1], 2.5);
+  EXPECT_EQ(t.values[1][1], -3e-2);
+  EXPECT_TRUE(std::isnan(t.values[1][0]));
+  EXPECT_TRUE(std::isnan(t.values[2][0]));
+  EXPECT_EQ(t.find("c"), 2);
+  EXPECT_EQ(t.find("d"), -1);
+}
+
+TEST(CsvTable, BadFilesNameTheLineAndColumn) {
+  EXPECT_EQ(error_of([] { table(""); }), "log.csv: no header row (the file is empty)");
+  EXPECT_EQ(error_of([] { table("a,,c\n"); }), "log.csv: line 1, column 2: empty column name");
+  EXPECT_EQ(error_of([] { table("a,b,a\n"); }), "log.csv: line 1, column 3: column `a` appears twice");
+  EXPECT_EQ(error_of([] { table("a,b\n1,2\n3\n"); }), "log.csv: line 3: 1 cells, the header has 2");
+  EXPECT_EQ(error_of([] { table("a,b\n1,2\n3,x4\n"); }), "log.csv: line 3, column 2 (`b`): `x4` is not a number");
+  EXPECT_EQ(error_of([] { table("a,b\n1,2 3\n"); }), "log.csv: line 2, column 2 (`b`): `2 3` is not a number");
+  EXPECT_EQ(error_of([] { table("a,b\n1,inf\n"); }), "log.csv: line 2, column 2 (`b`): `inf` is not a finite number");
+  EXPECT_EQ(error_of([] { table("a,b\n1e999,1\n"); }), "log.csv: line 2, column 1 (`a`): `1e999` is not a finite number");
+  EXPECT_EQ(error_of([] { read_csv_table("/nonexistent/dir/log.csv"); }), "/nonexistent/dir/log.csv: cannot open for reading");
+}
+
+TEST(SensorLog, ColumnsFollowTheRobotFile) {
+  EXPECT_EQ(header(), "t,base.ax,base.ay,base.az,base.gx,base.gy,base.gz,tip.ax,tip.ay,tip.az,tip.gx,tip.gy,tip.gz,c0.p");
+}
+
+TEST(SensorLog, ColumnsInAnyOrderAndMissingSamples) {
+  const RobotSpec robot = two_imus_one_chamber();
+  // the columns reversed; tip.gz missing on the second sample
+  std::vector<std::string> cols = sensor_log_columns(robot);
+  std::string h, r1, r2;
+  for (std::size_t i = cols.size(); i-- > 0;) {
+    h += cols[i] + (i ? "," : "");
+    r1 += std::to_string(i) + (i ? "," : "");
+    r2 += (cols[i] == "tip.gz" ? std::string("") : std::to_string(10 + i)) + (i ? "," : "");
+  }
+  const SensorLog log = sensor_log_from_table(table(h + "\n" + r1 + "\n" + r2 + "\n"), robot);
+  ASSERT_EQ(log.samples(), 2u);
+  EXPECT_EQ(log.t[0], 0.0);
+  EXPECT_EQ(log.t[1], 10.0);
+  EXPECT_EQ(log.accel(0, 0), 1.0);   // base.ax: column 1 of the canonical order
+  EXPECT_EQ(log.gyro(5, 0), 12.0);   // tip.gz
+  EXPECT_TRUE(std::isnan(log.gyro(5, 1)));
+  EXPECT_EQ(log.pressure(0, 1), 23.0);
+}
+
+TEST(SensorLog, WriteReadRoundTripIsExact) {
+  const RobotSpec robot = two_imus_one_chamber();
+  SensorLog log;
+  log.imus = {"base", "tip"};
+  log.chambers = {"c0"};
+  const int n = 50;
+  log.t.resize(n);
+  log.accel = Eigen::MatrixXd::Random(6, n) * 9.81;
+  log.gyro = Eigen::MatrixXd::Random(6, n) * 0.1;
+  log.pressure = Eigen::MatrixXd::Random(1, n).cwiseAbs() * 2e4;
+  for (int k = 0; k < n; ++k) log.t[static_cast<std::size_t>(k)] = 1e-3 * k + 1.0 / 3.0;
+  log.accel(2, 7) = std::numeric_limits<double>::quiet_NaN();
+  const auto file = std::filesystem::temp_directory_path() / "proprio_recordings_test_log.csv";
+  write_sensor_log(file, log);
+  SensorLog back = read_sensor_log(file, robot);
+  std::filesystem::remove(file);
+  ASSERT_EQ(back.samples(), log.samples());
+  EXPECT_EQ(back.t, log.t);
+  EXPECT_TRUE(std::isnan(back.accel(2, 7)));
+  log.accel(2, 7) = back.accel(2, 7) = 0.0;
+  EXPECT_EQ(back.accel, log.accel);
+  EXPECT_EQ(back.gyro, log.gyro);
+  EXPECT_EQ(back.pressure, log.pressure);
+}
+
+TEST(SensorLog, BadLogsNameTheProblem) {
+  const RobotSpec robot = two_imus_one_chamber();
+  auto from = [&](const std::string& text) { return [&robot, text] { sensor_log_from_table(table(text), robot); }; };
+  const std::string h = header();
+  EXPECT_EQ(error_of(from(h + "\n" + row(0.0) + "\n" + row(0.001) + "\n")), "");
+  // an extra column, and why it is not one of the robot's
+  const std::pair<std::string, std::string> extra[] = {
+      {"tip.ax2", "IMU `tip` has the channels ax, ay, az, gx, gy, gz"},
+      {"mid.ax", "`mid` names no IMU (base, tip) and no chamber (c0)"},
+      {"c0.q", "chamber `c0` has the channel p"},
+      {"time", "expected t, <imu>.ax/.ay/.az/.gx/.gy/.gz or <chamber>.p"},
+  };
+  for (const auto& [column, why] : extra)
+    EXPECT_EQ(error_of(from(h + "," + column + "\n")),
+              "log.csv: line 1, column 15: `" + column + "` is not a column of robot `finger`'s sensor log: " + why);
+  EXPECT_EQ(error_of(from(h.substr(0, h.size() - 5) + "\n")), "log.csv: no column `c0.p` (chamber `c0` of robot `finger`)");
+  EXPECT_EQ(error_of(from(h.substr(2) + "\n")), "log.csv: no column `t` (the time of robot `finger`)");
+  EXPECT_EQ(error_of(from(h + "\n" + row(0.0) + "\n" + row(0.0) + "\n")),
+            "log.csv: line 3, column 1 (`t`): time 0 s is not after 0 s on line 2 (times must increase strictly)");
+  EXPECT_EQ(error_of(from(h + "\n" + row(0.002) + "\n" + row(0.001) + "\n")),
+            "log.csv: line 3, column 1 (`t`): time 0.001 s is not after 0.002 s on line 2 (times must increase strictly)");
+  EXPECT_EQ(error_of(from(h + "\n,1,2,3,4,5,6,7,8,9,10,11,12,13\n")), "log.csv: line 2, column 1 (`t`): the time is missing");
+  EXPECT_EQ(error_of(from(h + "\n" + row(0.0, "abc") + "\n")), "log.csv: line 2, column 2 (`base.ax`): `abc` is not a number");
+}
+
+TEST(SensorLog, SizesMustAgreeToWrite) {
+  SensorLog log;
+  log.imus = {"a"};
+  log.t = {0.0};
+  log.accel.setZero(3, 1);
+  log.gyro.setZero(2, 1);
+  EXPECT_EQ(error_of([&] { write_sensor_log("unused.csv", log); }),
+            "unused.csv: the sensor log's sizes disagree (1 samples, 1 IMUs, 0 chambers)");
+}
