@@ -161,3 +161,96 @@ TEST(SensorLog, SizesMustAgreeToWrite) {
   EXPECT_EQ(error_of([&] { write_sensor_log("unused.csv", log); }),
             "unused.csv: the sensor log's sizes disagree (1 samples, 1 IMUs, 0 chambers)");
 }
+
+namespace {
+
+MarkerRecord three_markers(int frames) {
+  MarkerRecord rec;
+  rec.markers = {"m1", "tip", "base"};
+  for (int k = 0; k < frames; ++k) rec.t.push_back(0.01 * k);
+  rec.positions = Eigen::MatrixXd::Random(9, frames) * 0.2;
+  rec.positions(4, 1) = std::numeric_limits<double>::quiet_NaN();  // tip's y not seen in frame 1
+  return rec;
+}
+
+MarkerRecord trc(const std::string& text) {
+  std::istringstream in(text);
+  return parse_markers_trc(in, "run.trc");
+}
+
+const std::string kTrcHead =
+    "PathFileType\t4\t(X/Y/Z)\trun.trc\n"
+    "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+
+}  // namespace
+
+TEST(Markers, CsvAndTrcRoundTrips) {
+  const MarkerRecord rec = three_markers(20);
+  for (const char* name : {"proprio_recordings_markers.csv", "proprio_recordings_markers.trc"}) {
+    const auto file = std::filesystem::temp_directory_path() / name;
+    write_markers(file, rec);
+    const MarkerRecord back = read_markers(file);
+    std::filesystem::remove(file);
+    ASSERT_EQ(back.markers, rec.markers) << name;
+    EXPECT_EQ(back.t, rec.t) << name;
+    ASSERT_EQ(back.positions.cols(), rec.positions.cols()) << name;
+    EXPECT_TRUE(std::isnan(back.positions(4, 1))) << name;
+    for (Eigen::Index k = 0; k < rec.positions.size(); ++k) {
+      if (k == rec.positions.rows() + 4) continue;
+      // CSV exact in metres; TRC in millimetres: x * 1e3 * 1e-3 within a rounding
+      EXPECT_NEAR(back.positions(k), rec.positions(k), std::string(name).ends_with(".csv") ? 0.0 : 1e-16) << name;
+    }
+  }
+}
+
+TEST(Markers, TrcInMetresAndRowsCutShort) {
+  const MarkerRecord rec = trc(kTrcHead + "100\t100\t2\t2\tm\t100\t1\t2\nFrame#\tTime\ta\t\t\tb\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n"
+                               "1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\n");
+  ASSERT_EQ(rec.markers, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(rec.positions(5, 0), 6.0);
+  EXPECT_TRUE(std::isnan(rec.positions(3, 1)));  // b not seen in frame 2: the row ends after a
+}
+
+TEST(Markers, BadFilesNameTheLineAndColumn) {
+  const std::string names = "Frame#\tTime\ta\t\t\tb\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n";
+  const std::string values = "100\t100\t2\t2\tmm\t100\t1\t2\n";
+  const std::pair<std::string, std::string> cases[] = {
+      {"", "run.trc: ends before its PathFileType line (line 1)"},
+      {kTrcHead + "100\t100\t2\t2\tcm\t100\t1\t2\n" + names, "run.trc: line 3, column 5 (`Units`): units `cm`: expected mm or m"},
+      {"PathFileType\t4\nDataRate\tNumMarkers\n100\t2\n" + names, "run.trc: line 2: no `Units` key among the header keys"},
+      {kTrcHead + "100\t100\t2\ttwo\tmm\t100\t1\t2\n" + names,
+       "run.trc: line 3, column 4 (`NumMarkers`): `two` is not a marker count (1 or more)"},
+      {kTrcHead + values + "Frame#\tTime\ta\t\t\t\n\t\tX1\n",
+       "run.trc: line 4, column 6: no name for marker 2 of the 2 that NumMarkers gives"},
+      {kTrcHead + values + "Frame#\tTime\ta\t\t\ta\t\t\n\t\tX1\n", "run.trc: line 4, column 6: marker `a` appears twice"},
+      {kTrcHead + values + names + "1\t0\t1\t2\tx\t4\t5\t6\n", "run.trc: line 6, column 5 (`a.z`): `x` is not a number"},
+      {kTrcHead + values + names + "1\t0\t1\t2\t3\t4\t5\t6\t7\n",
+       "run.trc: line 6: 9 cells, more than Frame#, Time and 3 x 2 coordinates"},
+      {kTrcHead + values + names + "1\t0.02\t1\n2\t0.01\t1\n",
+       "run.trc: line 7, column 2 (`Time`): time 0.01 s is not after 0.02 s on line 6 (times must increase strictly)"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of([&] { trc(text); }), message);
+  EXPECT_EQ(error_of([] { markers_from_table(table("t,a.x,a.y\n0,1,2\n")); }), "log.csv: no column `a.z` (marker `a`)");
+  EXPECT_EQ(error_of([] { markers_from_table(table("t,a.x,a.y,a.z,a.w\n")); }),
+            "log.csv: line 1, column 5: `a.w` is not a marker column: expected t or <marker>.x, .y, .z");
+  EXPECT_EQ(error_of([] { markers_from_table(table("a.x,a.y,a.z\n")); }), "log.csv: no column `t` (the time)");
+}
+
+TEST(ForceLog, RoundTripAndBadLogs) {
+  ForceLog log;
+  log.t = {0.0, 0.001, 0.002};
+  log.force = Eigen::Matrix3Xd::Random(3, 3);
+  log.force(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  const auto file = std::filesystem::temp_directory_path() / "proprio_recordings_force.csv";
+  write_force_log(file, log);
+  const ForceLog back = read_force_log(file);
+  std::filesystem::remove(file);
+  EXPECT_EQ(back.t, log.t);
+  EXPECT_TRUE(std::isnan(back.force(1, 2)));
+  EXPECT_EQ(back.force.col(0), log.force.col(0));
+  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy\n")); }), "log.csv: no column `fz` (the force's z component, N)");
+  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy,fz,mz\n")); }),
+            "log.csv: line 1, column 5: `mz` is not a column of a force log: expected t, fx, fy, fz");
+  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy,fz\n1,0,0,0\n1,0,0,0\n")); }),
+            "log.csv: line 3, column 1 (`t`): time 1 s is not after 1 s on line 2 (times must increase strictly)");
+}

@@ -1,10 +1,8 @@
 // The sensor log (recordings.hpp, docs/recordings.md): columns for a robot, read and write.
-#include <cmath>
-#include <fstream>
 #include <sstream>
 
-#include "io/number_text.hpp"
 #include "proprio/codegen/recordings.hpp"
+#include "recordings/cells.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -86,14 +84,7 @@ SensorLog sensor_log_from_table(const CsvTable& table, const RobotSpec& robot) {
   }
   const std::size_t n = table.rows();
   const std::vector<double>& t = table.values[static_cast<std::size_t>(index[0])];
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::string at = table.source + ": line " + std::to_string(table.lines[k]) + ", column " +
-                           std::to_string(index[0] + 1) + " (`t`)";
-    if (std::isnan(t[k])) throw RecordingError(at + ": the time is missing");
-    if (k > 0 && !(t[k] > t[k - 1]))
-      throw RecordingError(at + ": time " + detail::number_text(t[k]) + " s is not after " + detail::number_text(t[k - 1]) +
-                           " s on line " + std::to_string(table.lines[k - 1]) + " (times must increase strictly)");
-  }
+  recordings::check_times(t, table.lines, table.source, index[0] + 1, "t");
   log.t = t;
   const Eigen::Index m = static_cast<Eigen::Index>(log.imus.size()), nc = static_cast<Eigen::Index>(log.chambers.size());
   const Eigen::Index ns = static_cast<Eigen::Index>(n);
@@ -121,26 +112,13 @@ void write_sensor_log(const std::filesystem::path& file, const SensorLog& log) {
       log.gyro.cols() != n || log.pressure.cols() != n)
     throw RecordingError(file.string() + ": the sensor log's sizes disagree (" + std::to_string(n) + " samples, " +
                          std::to_string(m) + " IMUs, " + std::to_string(nc) + " chambers)");
-  std::string text;
-  const std::vector<std::string> cols = columns_for(log.imus, log.chambers);
-  for (std::size_t c = 0; c < cols.size(); ++c) text += (c ? "," : "") + cols[c];
-  text += '\n';
-  auto cell = [&](double v) {
-    text += ',';
-    if (!std::isnan(v)) detail::append_number(text, v);
-  };
-  for (Eigen::Index k = 0; k < n; ++k) {
-    detail::append_number(text, log.t[static_cast<std::size_t>(k)]);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      for (int a = 0; a < 3; ++a) cell(log.accel(3 * i + a, k));
-      for (int a = 0; a < 3; ++a) cell(log.gyro(3 * i + a, k));
-    }
-    for (Eigen::Index c = 0; c < nc; ++c) cell(log.pressure(c, k));
-    text += '\n';
+  Eigen::MatrixXd values(6 * m + nc, n);  // the columns' order: per IMU ax, ay, az, gx, gy, gz
+  for (Eigen::Index i = 0; i < m; ++i) {
+    values.middleRows(6 * i, 3) = log.accel.middleRows(3 * i, 3);
+    values.middleRows(6 * i + 3, 3) = log.gyro.middleRows(3 * i, 3);
   }
-  std::ofstream out(file, std::ios::binary);
-  if (!(out << text) || !(out.flush()))
-    throw RecordingError(file.string() + ": cannot write");
+  values.bottomRows(nc) = log.pressure;
+  recordings::write_table(file, "", columns_for(log.imus, log.chambers), log.t, values);
 }
 
 }  // namespace proprio::codegen

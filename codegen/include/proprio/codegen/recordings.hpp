@@ -1,6 +1,6 @@
 #pragma once
-// Recordings of a robot, real or simulated (thesis chapter 5): the sensor log that the replay and
-// the identification read. Offline: the readers allocate and throw RecordingError, whose message
+// Recordings of a robot, real or simulated (thesis chapter 5): the sensor log, the motion-capture
+// markers and the force sensor's log that the replay and the identification read. Offline: the readers allocate and throw RecordingError, whose message
 // names the file, the line and the column (docs/recordings.md).
 #include <Eigen/Core>
 #include <filesystem>
@@ -71,5 +71,47 @@ SensorLog read_sensor_log(const std::filesystem::path& file, const RobotSpec& ro
 /// empty cell), so that read_sensor_log() gives it back. Throws RecordingError when the file
 /// cannot be written or the log's sizes disagree.
 void write_sensor_log(const std::filesystem::path& file, const SensorLog& log);
+
+/// Marker trajectories from motion capture (docs/recordings.md): frame k at time t[k] (s,
+/// strictly increasing), each marker's position in the camera's frame in metres; NaN where the
+/// camera did not see a marker.
+struct MarkerRecord {
+  std::vector<std::string> markers;  ///< in file order
+  std::vector<double> t;
+  Eigen::MatrixXd positions;         ///< (3 markers) x frames: rows 3j..3j+2 are marker j's x, y, z
+
+  std::size_t frames() const { return t.size(); }
+};
+
+/// Markers from a TRC file (tab-separated, `PathFileType` first, `Units` mm or m) or a CSV table
+/// (`t, <marker>.x, .y, .z`, metres), told apart by the first cell. Throws RecordingError naming
+/// the file, line and column: a header key missing or malformed, a wrong units keyword, a marker
+/// without its three columns, a cell that is not a number, time not increasing.
+MarkerRecord read_markers(const std::filesystem::path& file);
+/// read_markers() of a TRC text; `source` names it in messages.
+MarkerRecord parse_markers_trc(std::istream& in, const std::string& source);
+/// read_markers() of a CSV table.
+MarkerRecord markers_from_table(const CsvTable& table);
+/// Write `record` as a TRC file in millimetres (the `.trc` extension) or as CSV in metres (any
+/// other), numbers exact, NaN as an empty cell. Throws RecordingError on sizes that disagree or a
+/// file that cannot be written.
+void write_markers(const std::filesystem::path& file, const MarkerRecord& record);
+
+/// A force sensor's log (docs/recordings.md): t (s, strictly increasing), fx, fy, fz (N, in the
+/// robot's frame); NaN marks a missing sample.
+struct ForceLog {
+  std::vector<double> t;
+  Eigen::Matrix3Xd force;
+
+  std::size_t samples() const { return t.size(); }
+};
+
+/// The force log of a CSV table with the columns t, fx, fy, fz (any order, no other). Throws
+/// RecordingError as sensor_log_from_table() does.
+ForceLog force_log_from_table(const CsvTable& table);
+/// force_log_from_table() of read_csv_table(file).
+ForceLog read_force_log(const std::filesystem::path& file);
+/// Write `log` as CSV (t, fx, fy, fz), numbers exact, NaN as an empty cell.
+void write_force_log(const std::filesystem::path& file, const ForceLog& log);
 
 }  // namespace proprio::codegen

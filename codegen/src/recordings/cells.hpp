@@ -1,0 +1,36 @@
+#pragma once
+// Internal (offline, recordings module): the text of one recorded cell and the checks every
+// recording shares, so that the CSV and TRC readers accept and refuse alike.
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace proprio::codegen::recordings {
+
+/// `s` without blanks at either end.
+std::string_view trim(std::string_view s);
+/// The cells of `line` between `separator`s, each trimmed.
+std::vector<std::string_view> split_cells(std::string_view line, char separator);
+/// A cell's number into `v`: NaN for an empty cell or `nan` (any case: a missing sample), else a
+/// finite decimal. Returns what is wrong with any other cell ("`x` is not a number"), else empty:
+/// the caller adds where the cell is (built only for a bad cell).
+std::string parse_cell(std::string_view cell, double& v);
+/// A cell's text shortened for a message.
+std::string shown(std::string_view cell);
+/// "<source>: line L, column C (`name`)".
+std::string cell_location(const std::string& source, int line, int column, const std::string& name);
+/// Throws RecordingError unless every t[k] is present and after t[k - 1]; lines[k] is sample k's
+/// line, `column` (1-based) and `name` its time column's.
+void check_times(const std::vector<double>& t, const std::vector<int>& lines, const std::string& source, int column,
+                 const std::string& name);
+
+/// Write a recording: the header `columns` (the first `t`), then row k = t[k] and column k of
+/// `values` ((columns - 1) x samples), numbers exact to the bit, NaN as an empty cell; `separator`
+/// between cells. `preamble` goes before the header (a TRC file's). Throws RecordingError when the
+/// sizes disagree or the file cannot be written.
+void write_table(const std::filesystem::path& file, const std::string& preamble, const std::vector<std::string>& columns,
+                 const std::vector<double>& t, const Eigen::MatrixXd& values, char separator = ',');
+
+}  // namespace proprio::codegen::recordings
