@@ -1,6 +1,7 @@
-// proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--json]: full-order PMI ground truth
-// under random band-limited contact forces and chamber pressures (algorithm: simulate.hpp,
-// RandomInputOptions; files: docs/simulate-output.md).
+// proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--sensor-log FILE] [--force-log FILE]
+// [--json]: full-order PMI ground truth under random band-limited contact forces and chamber
+// pressures (algorithm: simulate.hpp, RandomInputOptions; files: docs/simulate-output.md), and the
+// synthetic twin of a recording (docs/recordings.md).
 #include <iostream>
 
 #include "cli.hpp"
@@ -26,6 +27,9 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)");
   cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)");
   cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)");
+  cmd->add_option("--sensor-log", req->sensor_log,
+                  "also write the raw IMU and pressure log a robot would record (docs/recordings.md)");
+  cmd->add_option("--force-log", req->force_log, "also write the true contact force as a force sensor's log");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;

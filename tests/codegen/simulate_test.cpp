@@ -14,6 +14,7 @@
 
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/recordings.hpp"
 #include "proprio/codegen/robot.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "sim_test_models.hpp"
@@ -682,6 +683,8 @@ simulation: {dt: 0.002}
   request.snapshot_count = 4;
   request.probes = {{"top_centre", Eigen::Vector3d(0.01, 0.01, 0.06)}};
   const auto dir = fresh_dir("end_to_end");
+  request.sensor_log = dir / "sensors.csv";
+  request.force_log = dir / "force.csv";
   const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, request, dir);
   EXPECT_EQ(summary.steps, 200);
   EXPECT_EQ(summary.dt, 0.002);
@@ -704,5 +707,17 @@ simulation: {dt: 0.002}
   EXPECT_EQ(contacts[50], "tip,");
   EXPECT_EQ(contacts[150], "side");
   for (const auto& f : summary.files) EXPECT_TRUE(std::filesystem::exists(f)) << f;
+  // The synthetic twin of a recording, read back as a recording is.
+  const pc::SensorLog log = pc::read_sensor_log(dir / "sensors.csv", robot);
+  ASSERT_EQ(log.samples(), 201u);
+  EXPECT_EQ(log.t[100], 100 * 0.002);
+  EXPECT_EQ(log.pressure.rows(), 0);
+  // at rest the accelerometer reads g upward, MPU-9250 noise (3.8 mg per sample) aside
+  EXPECT_NEAR(log.accel.col(0).norm(), 9.80665, 0.05);
+  EXPECT_TRUE(log.accel.allFinite() && log.gyro.allFinite());
+  EXPECT_GT(log.gyro.cwiseAbs().maxCoeff(), 1e-3);  // the bar moves
+  const pc::ForceLog force = pc::read_force_log(dir / "force.csv");
+  ASSERT_EQ(force.samples(), 201u);
+  EXPECT_GT(force.force.cwiseAbs().maxCoeff(), 0.1 * summary.force_rms);
   std::filesystem::remove_all(dir);
 }

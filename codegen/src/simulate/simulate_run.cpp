@@ -9,6 +9,8 @@
 
 #include "io/number_text.hpp"
 #include "proprio/codegen/error.hpp"
+#include "proprio/codegen/recordings.hpp"
+#include "proprio/codegen/sensors.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "proprio/codegen/vtu.hpp"
 
@@ -332,12 +334,53 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
     options.snapshot_every = std::max<long>(
         1, static_cast<long>(std::ceil(static_cast<double>(series.steps()) /
                                        static_cast<double>(request.snapshot_count))));
+  // The raw IMU log: each sample's readings from the state and the acceleration (v_k - v_{k-1}) / dt
+  // (the PMI step's mean acceleration over the interval; 0 at the first sample, which starts at rest).
+  SensorLog log;
+  std::optional<ImuSynthesizer> synth;
+  if (!request.sensor_log.empty()) {
+    std::vector<ImuPlate> plates;
+    for (const ImuSpec& imu : robot.sensors.imus) {
+      plates.push_back(make_plate(model, imu.name, imu.at));
+      log.imus.push_back(imu.name);
+    }
+    for (const Chamber& c : model.chambers) log.chambers.push_back(c.name);  // the robot file's, in its order
+    synth.emplace(model, std::move(plates), request.imu_noise, inputs.seed + 1);
+    const Eigen::Index m = static_cast<Eigen::Index>(log.imus.size()), ns = series.steps() + 1;
+    log.accel.resize(3 * m, ns);
+    log.gyro.resize(3 * m, ns);
+    log.pressure = series.pressure;
+    log.t.resize(static_cast<std::size_t>(ns));
+    options.observer = [&, v_prev = Eigen::VectorXd(Eigen::VectorXd::Zero(model.n())),
+                        a = Eigen::VectorXd(model.n()), readings = std::vector<ImuReading>()](long k, const PmiSimulator& sim) mutable {
+      if (k == 0) a.setZero();
+      else a = (sim.v() - v_prev) / sim.dt();
+      v_prev = sim.v();
+      synth->sample(sim.x(), sim.v(), a, readings);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        log.accel.col(k).segment<3>(3 * i) = readings[static_cast<std::size_t>(i)].accel;
+        log.gyro.col(k).segment<3>(3 * i) = readings[static_cast<std::size_t>(i)].gyro;
+      }
+      log.t[static_cast<std::size_t>(k)] = series.time(k);
+    };
+  }
   SimulationRecord record = simulate(model, series, probes, options);
   record.generator = inputs;
 
   SimulateSummary summary;
   summary.dir = dir;
   summary.files = write_simulation(model, record, dir, robot.name, request.vtu);
+  if (!request.sensor_log.empty()) {
+    write_sensor_log(request.sensor_log, log);
+    summary.files.push_back(request.sensor_log);
+  }
+  if (!request.force_log.empty()) {
+    ForceLog force;
+    for (long k = 0; k <= series.steps(); ++k) force.t.push_back(series.time(k));
+    force.force = series.force;
+    write_force_log(request.force_log, force);
+    summary.files.push_back(request.force_log);
+  }
   summary.steps = record.steps();
   summary.n = model.n();
   summary.dt = record.dt;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/imu_synthesis.hpp"
 #include "proprio/codegen/robot.hpp"
 
 namespace proprio::codegen {
@@ -233,6 +234,11 @@ struct SimulateRequest {
   std::vector<Probe> probes;  ///< extra probes; the robot's IMU sites are always recorded
   long snapshot_count = 50;   ///< about this many full-field snapshots (0 = none)
   bool vtu = true;            ///< write the snapshots as .vtu files too
+  /// The synthetic twin of a recording (docs/recordings.md), each written when its path is set:
+  /// the raw IMU log of the robot's IMUs (ImuSynthesizer with `imu_noise`, seeded with
+  /// inputs.seed + 1) with the chamber pressures, and the true contact force.
+  std::filesystem::path sensor_log, force_log;
+  ImuNoise imu_noise = ImuNoise::mpu9250();
 };
 
 struct SimulateSummary {
