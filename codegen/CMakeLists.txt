@@ -3,7 +3,8 @@
 # factor), reduce (balanced reduction, errors, the reduction file), sensors (IMU plates,
 # placement, IMU synthesis), simulate (full-order PMI, inputs, runs), emit (generated headers),
 # io (Matrix Market, VTU, number text, progress line), linalg (the dense decompositions behind
-# plain functions, instantiated once), recordings (a robot's recorded data: sensor logs). A
+# plain functions, instantiated once), recordings (sensor logs, markers,
+# force logs, marker registration). A
 # module's public headers are in include/proprio/codegen/ (their names as before), its private
 # headers next to its sources; a private header of another module is included by its folder
 # ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp): no central list to edit.

@@ -8,8 +8,10 @@
 #include <sstream>
 
 #include "proprio/codegen/recordings.hpp"
+#include "support/error_message.hpp"
 
 using namespace proprio::codegen;
+using proprio::codegen::test::error_message;
 
 namespace {
 
@@ -26,16 +28,6 @@ CsvTable table(const std::string& text) {
   return parse_csv_table(in, "log.csv");
 }
 
-/// The message of the RecordingError that `f` throws ("" if none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const RecordingError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 std::string header() {
   std::string h;
@@ -67,15 +59,15 @@ TEST(CsvTable, ReadsNumbersAndMissingCells) {
 }
 
 TEST(CsvTable, BadFilesNameTheLineAndColumn) {
-  EXPECT_EQ(error_of([] { table(""); }), "log.csv: no header row (the file is empty)");
-  EXPECT_EQ(error_of([] { table("a,,c\n"); }), "log.csv: line 1, column 2: empty column name");
-  EXPECT_EQ(error_of([] { table("a,b,a\n"); }), "log.csv: line 1, column 3: column `a` appears twice");
-  EXPECT_EQ(error_of([] { table("a,b\n1,2\n3\n"); }), "log.csv: line 3: 1 cells, the header has 2");
-  EXPECT_EQ(error_of([] { table("a,b\n1,2\n3,x4\n"); }), "log.csv: line 3, column 2 (`b`): `x4` is not a number");
-  EXPECT_EQ(error_of([] { table("a,b\n1,2 3\n"); }), "log.csv: line 2, column 2 (`b`): `2 3` is not a number");
-  EXPECT_EQ(error_of([] { table("a,b\n1,inf\n"); }), "log.csv: line 2, column 2 (`b`): `inf` is not a finite number");
-  EXPECT_EQ(error_of([] { table("a,b\n1e999,1\n"); }), "log.csv: line 2, column 1 (`a`): `1e999` is not a finite number");
-  EXPECT_EQ(error_of([] { read_csv_table("/nonexistent/dir/log.csv"); }), "/nonexistent/dir/log.csv: cannot open for reading");
+  EXPECT_EQ(error_message([] { table(""); }), "log.csv: no header row (the file is empty)");
+  EXPECT_EQ(error_message([] { table("a,,c\n"); }), "log.csv: line 1, column 2: empty column name");
+  EXPECT_EQ(error_message([] { table("a,b,a\n"); }), "log.csv: line 1, column 3: column `a` appears twice");
+  EXPECT_EQ(error_message([] { table("a,b\n1,2\n3\n"); }), "log.csv: line 3: 1 cells, the header has 2");
+  EXPECT_EQ(error_message([] { table("a,b\n1,2\n3,x4\n"); }), "log.csv: line 3, column 2 (`b`): `x4` is not a number");
+  EXPECT_EQ(error_message([] { table("a,b\n1,2 3\n"); }), "log.csv: line 2, column 2 (`b`): `2 3` is not a number");
+  EXPECT_EQ(error_message([] { table("a,b\n1,inf\n"); }), "log.csv: line 2, column 2 (`b`): `inf` is not a finite number");
+  EXPECT_EQ(error_message([] { table("a,b\n1e999,1\n"); }), "log.csv: line 2, column 1 (`a`): `1e999` is not a finite number");
+  EXPECT_EQ(error_message([] { read_csv_table("/nonexistent/dir/log.csv"); }), "/nonexistent/dir/log.csv: cannot open for reading");
 }
 
 TEST(SensorLog, ColumnsFollowTheRobotFile) {
@@ -131,7 +123,7 @@ TEST(SensorLog, BadLogsNameTheProblem) {
   const RobotSpec robot = two_imus_one_chamber();
   auto from = [&](const std::string& text) { return [&robot, text] { sensor_log_from_table(table(text), robot); }; };
   const std::string h = header();
-  EXPECT_EQ(error_of(from(h + "\n" + row(0.0) + "\n" + row(0.001) + "\n")), "");
+  EXPECT_EQ(error_message(from(h + "\n" + row(0.0) + "\n" + row(0.001) + "\n")), "");
   // an extra column, and why it is not one of the robot's
   const std::pair<std::string, std::string> extra[] = {
       {"tip.ax2", "IMU `tip` has the channels ax, ay, az, gx, gy, gz"},
@@ -140,16 +132,16 @@ TEST(SensorLog, BadLogsNameTheProblem) {
       {"time", "expected t, <imu>.ax/.ay/.az/.gx/.gy/.gz or <chamber>.p"},
   };
   for (const auto& [column, why] : extra)
-    EXPECT_EQ(error_of(from(h + "," + column + "\n")),
+    EXPECT_EQ(error_message(from(h + "," + column + "\n")),
               "log.csv: line 1, column 15: `" + column + "` is not a column of robot `finger`'s sensor log: " + why);
-  EXPECT_EQ(error_of(from(h.substr(0, h.size() - 5) + "\n")), "log.csv: no column `c0.p` (chamber `c0` of robot `finger`)");
-  EXPECT_EQ(error_of(from(h.substr(2) + "\n")), "log.csv: no column `t` (the time of robot `finger`)");
-  EXPECT_EQ(error_of(from(h + "\n" + row(0.0) + "\n" + row(0.0) + "\n")),
+  EXPECT_EQ(error_message(from(h.substr(0, h.size() - 5) + "\n")), "log.csv: no column `c0.p` (chamber `c0` of robot `finger`)");
+  EXPECT_EQ(error_message(from(h.substr(2) + "\n")), "log.csv: no column `t` (the time of robot `finger`)");
+  EXPECT_EQ(error_message(from(h + "\n" + row(0.0) + "\n" + row(0.0) + "\n")),
             "log.csv: line 3, column 1 (`t`): time 0 s is not after 0 s on line 2 (times must increase strictly)");
-  EXPECT_EQ(error_of(from(h + "\n" + row(0.002) + "\n" + row(0.001) + "\n")),
+  EXPECT_EQ(error_message(from(h + "\n" + row(0.002) + "\n" + row(0.001) + "\n")),
             "log.csv: line 3, column 1 (`t`): time 0.001 s is not after 0.002 s on line 2 (times must increase strictly)");
-  EXPECT_EQ(error_of(from(h + "\n,1,2,3,4,5,6,7,8,9,10,11,12,13\n")), "log.csv: line 2, column 1 (`t`): the time is missing");
-  EXPECT_EQ(error_of(from(h + "\n" + row(0.0, "abc") + "\n")), "log.csv: line 2, column 2 (`base.ax`): `abc` is not a number");
+  EXPECT_EQ(error_message(from(h + "\n,1,2,3,4,5,6,7,8,9,10,11,12,13\n")), "log.csv: line 2, column 1 (`t`): the time is missing");
+  EXPECT_EQ(error_message(from(h + "\n" + row(0.0, "abc") + "\n")), "log.csv: line 2, column 2 (`base.ax`): `abc` is not a number");
 }
 
 TEST(SensorLog, SizesMustAgreeToWrite) {
@@ -158,7 +150,7 @@ TEST(SensorLog, SizesMustAgreeToWrite) {
   log.t = {0.0};
   log.accel.setZero(3, 1);
   log.gyro.setZero(2, 1);
-  EXPECT_EQ(error_of([&] { write_sensor_log("unused.csv", log); }),
+  EXPECT_EQ(error_message([&] { write_sensor_log("unused.csv", log); }),
             "unused.csv: the sensor log's sizes disagree (1 samples, 1 IMUs, 0 chambers)");
 }
 
@@ -229,11 +221,11 @@ TEST(Markers, BadFilesNameTheLineAndColumn) {
       {kTrcHead + values + names + "1\t0.02\t1\n2\t0.01\t1\n",
        "run.trc: line 7, column 2 (`Time`): time 0.01 s is not after 0.02 s on line 6 (times must increase strictly)"},
   };
-  for (const auto& [text, message] : cases) EXPECT_EQ(error_of([&] { trc(text); }), message);
-  EXPECT_EQ(error_of([] { markers_from_table(table("t,a.x,a.y\n0,1,2\n")); }), "log.csv: no column `a.z` (marker `a`)");
-  EXPECT_EQ(error_of([] { markers_from_table(table("t,a.x,a.y,a.z,a.w\n")); }),
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_message([&] { trc(text); }), message);
+  EXPECT_EQ(error_message([] { markers_from_table(table("t,a.x,a.y\n0,1,2\n")); }), "log.csv: no column `a.z` (marker `a`)");
+  EXPECT_EQ(error_message([] { markers_from_table(table("t,a.x,a.y,a.z,a.w\n")); }),
             "log.csv: line 1, column 5: `a.w` is not a marker column: expected t or <marker>.x, .y, .z");
-  EXPECT_EQ(error_of([] { markers_from_table(table("a.x,a.y,a.z\n")); }), "log.csv: no column `t` (the time)");
+  EXPECT_EQ(error_message([] { markers_from_table(table("a.x,a.y,a.z\n")); }), "log.csv: no column `t` (the time)");
 }
 
 TEST(ForceLog, RoundTripAndBadLogs) {
@@ -248,9 +240,9 @@ TEST(ForceLog, RoundTripAndBadLogs) {
   EXPECT_EQ(back.t, log.t);
   EXPECT_TRUE(std::isnan(back.force(1, 2)));
   EXPECT_EQ(back.force.col(0), log.force.col(0));
-  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy\n")); }), "log.csv: no column `fz` (the force's z component, N)");
-  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy,fz,mz\n")); }),
+  EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy\n")); }), "log.csv: no column `fz` (the force's z component, N)");
+  EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz,mz\n")); }),
             "log.csv: line 1, column 5: `mz` is not a column of a force log: expected t, fx, fy, fz");
-  EXPECT_EQ(error_of([] { force_log_from_table(table("t,fx,fy,fz\n1,0,0,0\n1,0,0,0\n")); }),
+  EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz\n1,0,0,0\n1,0,0,0\n")); }),
             "log.csv: line 3, column 1 (`t`): time 1 s is not after 1 s on line 2 (times must increase strictly)");
 }
