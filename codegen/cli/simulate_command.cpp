@@ -1,10 +1,12 @@
 // proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--sensor-log FILE] [--force-log FILE]
-// [--json]: full-order PMI ground truth under random band-limited contact forces and chamber
+// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--json]: full-order PMI ground truth under random band-limited contact forces and chamber
 // pressures (algorithm: simulate.hpp, RandomInputOptions; files: docs/simulate-output.md), and the
 // synthetic twin of a recording (docs/recordings.md).
+#include <charconv>
 #include <iostream>
 
 #include "cli.hpp"
+#include "proprio/codegen/registration.hpp"
 #include "proprio/codegen/simulate.hpp"
 
 namespace proprio::cli {
@@ -30,11 +32,27 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--sensor-log", req->sensor_log,
                   "also write the raw IMU and pressure log a robot would record (docs/recordings.md)");
   cmd->add_option("--force-log", req->force_log, "also write the true contact force as a force sensor's log");
+  auto sites = std::make_shared<std::string>("auto:10");
+  cmd->add_option("--markers", req->markers, "also write marker trajectories (TRC for .trc, else CSV; sites to FILE.sites)");
+  cmd->add_option("--marker-sites", *sites, "marker sites: a marker-sites file, or auto:N spread over the surface")
+      ->capture_default_str();
+  cmd->add_option("--marker-noise", req->marker_noise, "standard deviation of each marker coordinate (m)")
+      ->capture_default_str();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
     const codegen::FemModel model = load_model(*robot_file, &robot);
     req->inputs.switch_period = *moving;
+    if (sites->rfind("auto:", 0) == 0) {
+      const std::string count = sites->substr(5);
+      int n = 0;
+      const auto [end, ec] = std::from_chars(count.data(), count.data() + count.size(), n);
+      if (ec != std::errc() || end != count.data() + count.size() || n < 3)
+        throw codegen::Error("--marker-sites " + *sites + ": auto:N needs a whole number N >= 3");
+      req->marker_sites = codegen::spread_marker_sites(model, n);
+    } else {
+      req->marker_sites = codegen::read_marker_sites(*sites);
+    }
     show_progress("simulating " + robot.name);
     const codegen::SimulateSummary s = codegen::simulate_to_directory(robot, model, *req, *out);
     show_progress("");

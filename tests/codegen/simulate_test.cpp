@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -685,6 +686,10 @@ simulation: {dt: 0.002}
   const auto dir = fresh_dir("end_to_end");
   request.sensor_log = dir / "sensors.csv";
   request.force_log = dir / "force.csv";
+  request.markers = dir / "markers.trc";
+  request.marker_sites = {{"tip", Eigen::Vector3d(0.01, 0.01, 0.06)}, {"mid", Eigen::Vector3d(0.0, 0.01, 0.03)},
+                          {"corner", Eigen::Vector3d(0.02, 0.02, 0.06)}};
+  request.marker_noise = 0.0;
   const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, request, dir);
   EXPECT_EQ(summary.steps, 200);
   EXPECT_EQ(summary.dt, 0.002);
@@ -719,5 +724,29 @@ simulation: {dt: 0.002}
   const pc::ForceLog force = pc::read_force_log(dir / "force.csv");
   ASSERT_EQ(force.samples(), 201u);
   EXPECT_GT(force.force.cwiseAbs().maxCoeff(), 0.1 * summary.force_rms);
+  // markers without noise: the site plus the probe's displacement at the same point (top_centre = tip)
+  const pc::MarkerRecord markers = pc::read_markers(dir / "markers.trc");
+  ASSERT_EQ(markers.markers, (std::vector<std::string>{"tip", "mid", "corner"}));
+  ASSERT_EQ(markers.frames(), 201u);
+  EXPECT_EQ(pc::read_marker_sites(dir / "markers.trc.sites").size(), 3u);
+  // the tip marker's site is the top_centre probe: the same displacement, sample by sample
+  std::ifstream series(dir / "timeseries.csv");
+  std::vector<std::vector<std::string>> rows;
+  for (std::string l; std::getline(series, l);) {
+    std::vector<std::string> cells;
+    std::stringstream cs(l);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  const auto ux = std::find(rows[0].begin(), rows[0].end(), "top_centre_ux_m") - rows[0].begin();
+  ASSERT_LT(ux, static_cast<long>(rows[0].size()));
+  double moved = 0.0;
+  for (std::size_t k = 0; k <= 200; k += 50)
+    for (int a = 0; a < 3; ++a) {
+      const double u = markers.positions(a, static_cast<Eigen::Index>(k)) - request.marker_sites[0].at[a];
+      EXPECT_NEAR(u, std::stod(rows[k + 1][static_cast<std::size_t>(ux + a)]), 1e-15);
+      moved = std::max(moved, std::abs(u));
+    }
+  EXPECT_GT(moved, 1e-6);
   std::filesystem::remove_all(dir);
 }

@@ -198,6 +198,38 @@ Registration register_markers(const MarkerRecord& record, const std::vector<Mark
   return reg;
 }
 
+std::vector<MarkerSite> spread_marker_sites(const FemModel& model, int count) {
+  const Mesh& mesh = model.mesh;
+  std::vector<char> candidate(static_cast<std::size_t>(mesh.node_count()), 0);
+  for (int f = 0; f < mesh.boundary.cols(); ++f)
+    for (int k = 0; k < 3; ++k) candidate[static_cast<std::size_t>(mesh.boundary(k, f))] = 1;
+  Eigen::Vector3d clamped = Eigen::Vector3d::Zero();
+  for (int i : model.clamped_nodes) {
+    candidate[static_cast<std::size_t>(i)] = 0;
+    clamped += mesh.nodes.col(i);
+  }
+  if (!model.clamped_nodes.empty()) clamped /= static_cast<double>(model.clamped_nodes.size());
+  std::vector<int> nodes;
+  for (int i = 0; i < mesh.node_count(); ++i)
+    if (candidate[static_cast<std::size_t>(i)]) nodes.push_back(i);
+  if (count < 1 || static_cast<std::size_t>(count) > nodes.size())
+    throw ModelError("marker sites: " + std::to_string(count) + " asked, the surface has " + std::to_string(nodes.size()) +
+                     " free boundary vertices");
+  // farthest-point sampling; distance to the chosen set, starting from the clamp's centroid
+  std::vector<double> d(nodes.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i) d[i] = (mesh.nodes.col(nodes[i]) - clamped).norm();
+  std::vector<MarkerSite> sites;
+  for (int s = 0; s < count; ++s) {
+    const std::size_t pick = static_cast<std::size_t>(std::max_element(d.begin(), d.end()) - d.begin());
+    const Eigen::Vector3d p = mesh.nodes.col(nodes[pick]);
+    MarkerSite site{std::to_string(s + 1), p};
+    site.name.insert(site.name.begin(), 'm');
+    sites.push_back(std::move(site));
+    for (std::size_t i = 0; i < nodes.size(); ++i) d[i] = std::min(d[i], (mesh.nodes.col(nodes[i]) - p).norm());
+  }
+  return sites;
+}
+
 SparseMatrix marker_operator(const FemModel& model, const std::vector<MarkerSite>& sites, double max_distance) {
   SparseMatrix T(3 * static_cast<Eigen::Index>(sites.size()), model.n());
   std::vector<Eigen::Triplet<double>> triplets;

@@ -6,10 +6,12 @@
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "io/number_text.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/recordings.hpp"
+#include "proprio/codegen/registration.hpp"
 #include "proprio/codegen/sensors.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "proprio/codegen/vtu.hpp"
@@ -338,6 +340,7 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   // (the PMI step's mean acceleration over the interval; 0 at the first sample, which starts at rest).
   SensorLog log;
   std::optional<ImuSynthesizer> synth;
+  std::function<void(long, const PmiSimulator&)> imu_observer, marker_observer;
   if (!request.sensor_log.empty()) {
     std::vector<ImuPlate> plates;
     for (const ImuSpec& imu : robot.sensors.imus) {
@@ -351,7 +354,7 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
     log.gyro.resize(3 * m, ns);
     log.pressure = series.pressure;
     log.t.resize(static_cast<std::size_t>(ns));
-    options.observer = [&, v_prev = Eigen::VectorXd(Eigen::VectorXd::Zero(model.n())),
+    imu_observer = [&, m, v_prev = Eigen::VectorXd(Eigen::VectorXd::Zero(model.n())),
                         a = Eigen::VectorXd(model.n()), readings = std::vector<ImuReading>()](long k, const PmiSimulator& sim) mutable {
       if (k == 0) a.setZero();
       else a = (sim.v() - v_prev) / sim.dt();
@@ -364,6 +367,34 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
       log.t[static_cast<std::size_t>(k)] = series.time(k);
     };
   }
+  // Markers: site + T_m S_m x + noise at every sample, in the model's frame.
+  MarkerRecord markers;
+  std::vector<MarkerSite> sites = request.marker_sites;
+  if (!request.markers.empty()) {
+    if (!(request.marker_noise >= 0.0) || !std::isfinite(request.marker_noise))
+      throw Error("simulate: the marker noise must be a finite standard deviation >= 0 (m)");
+    if (sites.empty()) sites = spread_marker_sites(model, 10);
+    const SparseMatrix T = marker_operator(model, sites, -1.0);
+    const Eigen::Index nm = static_cast<Eigen::Index>(sites.size()), ns = series.steps() + 1;
+    Eigen::VectorXd rest(3 * nm);
+    for (Eigen::Index j = 0; j < nm; ++j) {
+      rest.segment<3>(3 * j) = sites[static_cast<std::size_t>(j)].at;
+      markers.markers.push_back(sites[static_cast<std::size_t>(j)].name);
+    }
+    markers.positions.resize(3 * nm, ns);
+    markers.t.resize(static_cast<std::size_t>(ns));
+    marker_observer = [&, T, rest, rng = std::mt19937_64(inputs.seed + 2),
+                       normal = std::normal_distribution<double>(0.0, 1.0)](long k, const PmiSimulator& sim) mutable {
+      markers.positions.col(k) = rest + T * sim.x();
+      for (Eigen::Index i = 0; i < rest.size(); ++i) markers.positions(i, k) += request.marker_noise * normal(rng);
+      markers.t[static_cast<std::size_t>(k)] = series.time(k);
+    };
+  }
+  if (imu_observer || marker_observer)
+    options.observer = [&](long k, const PmiSimulator& sim) {
+      if (imu_observer) imu_observer(k, sim);
+      if (marker_observer) marker_observer(k, sim);
+    };
   SimulationRecord record = simulate(model, series, probes, options);
   record.generator = inputs;
 
@@ -373,6 +404,14 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   if (!request.sensor_log.empty()) {
     write_sensor_log(request.sensor_log, log);
     summary.files.push_back(request.sensor_log);
+  }
+  if (!request.markers.empty()) {
+    write_markers(request.markers, markers);
+    std::filesystem::path site_file = request.markers;
+    site_file += ".sites";
+    write_marker_sites(site_file, sites);
+    summary.files.push_back(request.markers);
+    summary.files.push_back(site_file);
   }
   if (!request.force_log.empty()) {
     ForceLog force;

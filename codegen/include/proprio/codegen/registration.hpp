@@ -60,6 +60,11 @@ struct Registration {
 Registration register_markers(const MarkerRecord& record, const std::vector<MarkerSite>& sites,
                               const RegistrationOptions& options = {});
 
+/// `count` marker sites spread over the body's surface: boundary vertices not clamped, the first
+/// the farthest from the clamped nodes' centroid, each next the farthest from those chosen
+/// (deterministic). Named m1, m2, ... Throws ModelError when the surface has fewer such vertices.
+std::vector<MarkerSite> spread_marker_sites(const FemModel& model, int count);
+
 /// T_m S_m (MATH.md §10): rows 3j..3j+2 give marker j's displacement from the free dofs (its site's
 /// element's shape functions, point_interpolation()). A site farther than `max_distance` (m) from
 /// the body is refused by name (ModelError).

@@ -15,6 +15,7 @@
 
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/imu_synthesis.hpp"
+#include "proprio/codegen/registration.hpp"
 #include "proprio/codegen/robot.hpp"
 
 namespace proprio::codegen {
@@ -239,6 +240,13 @@ struct SimulateRequest {
   /// inputs.seed + 1) with the chamber pressures, and the true contact force.
   std::filesystem::path sensor_log, force_log;
   ImuNoise imu_noise = ImuNoise::mpu9250();
+  /// Marker trajectories (docs/recordings.md, written by write_markers(): TRC for `.trc`) at
+  /// `marker_sites` (none: spread_marker_sites(10)), in the model's frame, with N(0,
+  /// marker_noise^2) on each coordinate (m; seed inputs.seed + 2); the sites used go to the same
+  /// path with `.sites` appended.
+  std::filesystem::path markers;
+  std::vector<MarkerSite> marker_sites;
+  double marker_noise = 0.5e-3;
 };
 
 struct SimulateSummary {
