@@ -318,14 +318,16 @@ TEST(Generate, ForceDirectionsOutsideTheReducedMotionAreRemovedFromTheForceBasis
 
 TEST(Generate, CaseNamesMustBeUsableIdentifiers) {
   const std::string yaml = robot_yaml(kTwoImus, "[{name: info, region: {plane: {point: [0, 0, 0.08], normal: [0, 0, 1]}}}]");
-  const RobotSpec robot = parse_robot(yaml);
-  const FemModel model = assemble(robot, make_mesh(robot));
   try {
-    (void)generate(robot, model, yaml);
+    (void)parse_robot(yaml);
     FAIL() << "a case named info was accepted";
-  } catch (const GenerateError& e) {
-    EXPECT_NE(std::string(e.what()).find("'info'"), std::string::npos) << e.what();
+  } catch (const RobotFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("contact case 'info' at 'contacts[0].name' cannot name generated code"), std::string::npos)
+        << e.what();
   }
+  RobotSpec robot = parse_robot(robot_yaml(kTwoImus));  // one built in code: generate() refuses it
+  robot.contacts[1].name = "info";
+  EXPECT_THROW((void)generate(robot, fixture().model, fixture().yaml), GenerateError);
 }
 
 TEST(Emit, LayoutBannerAndNoMachineSpecificText) {

@@ -226,8 +226,10 @@ TEST(RobotTest, OtherRanges) {
   EXPECT_NO_THROW(parse_robot(kMinimal + "reduction: {energy: 1}\n"));
   EXPECT_NE(error_of(kMinimal + "reduction: {max_order: 0}\n").find("'reduction.max_order' must be >= 1"),
             std::string::npos);
-  EXPECT_NE(error_of(with("name: bar", "name: 2bar")).find("'name' must be a C++ identifier"), std::string::npos);
-  EXPECT_NE(error_of(with("name: bar", "name: class")).find("'name' must be a C++ identifier"), std::string::npos);
+  EXPECT_NE(error_of(with("name: bar", "name: 2bar")).find("'name' = '2bar' cannot name the generated code: not a C++ identifier"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("name: bar", "name: class")).find("'name' = 'class' cannot name the generated code: a C++ keyword"),
+            std::string::npos);
   EXPECT_NE(error_of(with("kind: cylinder", "kind: sphere")).find("'geometry.kind' must be one of"),
             std::string::npos);
   EXPECT_NE(error_of(with("fixed: [{plane: {point: [0, 0, 0], normal: [0, 0, 2]}}]", "fixed: []"))

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
-#include <set>
 #include <sstream>
 
 #include "linalg/dense_algebra.hpp"
@@ -17,47 +16,6 @@ namespace {
 
 void report(const GenerateOptions& o, std::string_view stage, double fraction) {
   if (o.progress) o.progress(stage, fraction);
-}
-
-bool is_identifier(const std::string& s) {
-  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
-}
-
-// C++ keywords and the names the generated namespace uses itself (docs/codegen.md).
-const std::set<std::string>& reserved_names() {
-  static const std::set<std::string> names = {
-      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break", "case",
-      "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept", "const", "consteval",
-      "constexpr", "constinit", "const_cast", "continue", "co_await", "co_return", "co_yield", "decltype",
-      "default", "delete", "do", "double", "dynamic_cast", "else", "enum", "explicit", "export", "extern",
-      "false", "float", "for", "friend", "goto", "if", "inline", "int", "long", "mutable", "namespace", "new",
-      "noexcept", "not", "not_eq", "nullptr", "operator", "or", "or_eq", "private", "protected", "public",
-      "register", "reinterpret_cast", "requires", "return", "short", "signed", "sizeof", "static",
-      "static_assert", "static_cast", "struct", "switch", "template", "this", "thread_local", "throw", "true",
-      "try", "typedef", "typeid", "typename", "union", "unsigned", "using", "virtual", "void", "volatile",
-      "wchar_t", "while", "xor", "xor_eq",
-      // used by the generated code in the robot's namespace
-      "cases", "info", "detail", "full", "mesh", "Eigen", "std", "proprio"};
-  return names;
-}
-
-void check_names(const RobotSpec& robot, const std::vector<ReducedModel>& models) {
-  auto bad = [](const std::string& what, const std::string& name, const std::string& why) {
-    throw GenerateError(what + " '" + name + "' cannot name generated C++ code: " + why +
-                        " (docs/codegen.md, \"Names\")");
-  };
-  if (!is_identifier(robot.name)) bad("robot", robot.name, "not a C++ identifier");
-  if (reserved_names().count(robot.name)) bad("robot", robot.name, "a C++ keyword or a reserved name");
-  std::set<std::string> seen;
-  for (const auto& m : models) {
-    if (!is_identifier(m.name)) bad("contact case", m.name, "not a C++ identifier ([A-Za-z_][A-Za-z0-9_]*)");
-    if (reserved_names().count(m.name)) bad("contact case", m.name, "a C++ keyword or a reserved name");
-    if (m.name.size() >= 2 && m.name[0] == '_' && m.name[1] == '_') bad("contact case", m.name, "names starting with __ are reserved");
-    seen.insert(m.name);
-  }
-  for (const auto& m : models)
-    if (seen.count(m.name + "_sensors")) bad("contact case", m.name + "_sensors", "collides with the sensor-set type of case '" + m.name + "'");
 }
 
 std::string read_bytes(const std::filesystem::path& file) {
@@ -247,6 +205,9 @@ GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateO
 
 GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::string_view source_bytes,
                         const GenerateOptions& options) {
+  std::vector<std::string> case_names;
+  for (const ContactSpec& c : robot.contacts) case_names.push_back(c.name);
+  check_generated_names(robot.name, case_names);
   GeneratedRobot g;
   g.robot = robot;
   g.source_name = robot.source.empty() ? robot.name + ".yaml" : robot.source.filename().string();
@@ -266,7 +227,6 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   if (options.ritz_tolerance) ro.reduction.ritz_tolerance = *options.ritz_tolerance;
   if (ro.robot.empty()) ro.robot = robot.name;
   const ReductionResult reduced = reduce_robot(model, ro, [&](std::string_view stage, double f) { report(options, stage, f); });
-  check_names(robot, reduced.models);
   std::vector<ReducedDiscreteModel> discrete;
   for (const auto& m : reduced.models) discrete.push_back(discretize(m));
 

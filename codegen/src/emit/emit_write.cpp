@@ -94,6 +94,14 @@ bool has_pmi_structure(const GeneratedCase& c) {
   return proprio::pmi_structured(d);
 }
 
+// The names that become code are validated, not rendered (cpp_text.hpp): refuse a robot built in
+// code whose names the robot-file parser would have refused.
+void check_names(const GeneratedRobot& g) {
+  std::vector<std::string> cases;
+  for (const GeneratedCase& c : g.cases) cases.push_back(c.model.name);
+  check_generated_names(g.robot.name, cases);
+}
+
 std::string header_path(const GeneratedRobot& g, const std::string& file) {
   return "proprio/robots/" + g.robot.name + "/" + file;
 }
@@ -401,6 +409,7 @@ EstimatorInstance parse_estimator_instance(const std::string& text) {
 
 std::vector<EmittedFile> emit_estimators(const GeneratedRobot& g, const std::vector<EstimatorInstance>& instances) {
   if (instances.empty()) return {};
+  check_names(g);
   struct Resolved {
     const GeneratedCase* c;
     const StrategyInfo* s;
@@ -461,6 +470,7 @@ std::vector<EmittedFile> emit_estimators(const GeneratedRobot& g, const std::vec
 
 std::vector<EmittedFile> emit_headers(const GeneratedRobot& g, bool full_shape) {
   if (g.cases.empty()) throw GenerateError("nothing to emit: robot '" + g.robot.name + "' has no contact case");
+  check_names(g);
   std::vector<EmittedFile> files;
   files.push_back({header_path(g, g.robot.name + ".hpp"), umbrella_header(g)});
   files.push_back({header_path(g, "info.hpp"), info_header(g)});

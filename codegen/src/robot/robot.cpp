@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "proprio/codegen/error.hpp"
+#include "proprio/codegen/names.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -119,29 +120,6 @@ class Ctx {
   std::string path_;
   const std::string* file_;
 };
-
-bool is_cpp_identifier(const std::string& s) {
-  static const std::set<std::string> keywords = {
-      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break", "case",
-      "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept", "const",
-      "consteval", "constexpr", "constinit", "const_cast", "continue", "co_await", "co_return",
-      "co_yield", "decltype", "default", "delete", "do", "double", "dynamic_cast", "else", "enum",
-      "explicit", "export", "extern", "false", "float", "for", "friend", "goto", "if", "inline", "int",
-      "long", "mutable", "namespace", "new", "noexcept", "not", "not_eq", "nullptr", "operator", "or",
-      "or_eq", "private", "protected", "public", "register", "reinterpret_cast", "requires", "return",
-      "short", "signed", "sizeof", "static", "static_assert", "static_cast", "struct", "switch",
-      "template", "this", "thread_local", "throw", "true", "try", "typedef", "typeid", "typename",
-      "union", "unsigned", "using", "virtual", "void", "volatile", "wchar_t", "while", "xor", "xor_eq"};
-  if (s.empty()) return false;
-  const auto alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
-  if (!alpha(s[0])) return false;
-  for (char c : s)
-    if (!alpha(c) && !(c >= '0' && c <= '9')) return false;
-  // Names with a double underscore or _Upper are reserved for the implementation.
-  if (s.find("__") != std::string::npos || (s[0] == '_' && s.size() > 1 && s[1] >= 'A' && s[1] <= 'Z'))
-    return false;
-  return keywords.count(s) == 0;
-}
 
 int parse_axis(const Ctx& c) {
   const std::string a = c.as_string();
@@ -265,8 +243,9 @@ void expand_segments(const Ctx& s, std::vector<ContactSpec>& out) {
   const int count = s.required("count").as_int();
   if (count < 1) s.child("count").fail(s.child("count").where() + " must be >= 1");
   const std::string prefix = s.has("prefix") ? s.child("prefix").as_string() : std::string("seg");
-  if (!is_cpp_identifier(prefix + "0"))
-    s.child("prefix").fail(s.child("prefix").where() + " must start a C++ identifier, got '" + prefix + "'");
+  if (const std::string why = identifier_problem(prefix + "0"); !why.empty())
+    s.child("prefix").fail(s.child("prefix").where() + " = '" + prefix + "' must start a C++ identifier: " + why +
+                           " (docs/robot-file.md, \"Names\")");
   const double w = (to - from) / count;
   for (int i = 0; i < count; ++i) {
     ContactSpec c;
@@ -289,8 +268,8 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
 
   const Ctx name = root.required("name");
   r.name = name.as_string();
-  if (!is_cpp_identifier(r.name))
-    name.fail("'name' must be a C++ identifier (letters, digits, _; not a keyword), got '" + r.name + "'");
+  if (const std::string why = robot_name_problem(r.name); !why.empty())
+    name.fail("'name' = '" + r.name + "' cannot name the generated code: " + why + " (docs/robot-file.md, \"Names\")");
 
   parse_geometry(root.required("geometry"), base_dir, r.geometry);
 
@@ -341,11 +320,14 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
 
   std::set<std::string> names;
   const auto unique_name = [&](const Ctx& at, const std::string& n, const char* what) {
-    if (!is_cpp_identifier(n)) at.fail(std::string(what) + " name '" + n + "' at " + at.where() + " must be a C++ identifier");
+    if (const std::string why = identifier_problem(n); !why.empty())
+      at.fail(std::string(what) + " name '" + n + "' at " + at.where() + " must be a C++ identifier: " + why +
+              " (docs/robot-file.md, \"Names\")");
     if (!names.insert(n).second) at.fail(std::string("duplicate ") + what + " name '" + n + "' at " + at.where());
   };
 
   if (root.has("contacts")) {
+    std::vector<Ctx> contact_keys;  // per contact case: its `name` (or its `segments.prefix`)
     const Ctx cs = root.child("contacts");
     cs.expect_sequence();
     for (std::size_t i = 0; i < cs.node().size(); ++i) {
@@ -362,8 +344,19 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
         s.region = parse_region(c.required("region"));
         r.contacts.push_back(std::move(s));
       }
-      for (std::size_t k = before; k < r.contacts.size(); ++k) unique_name(c, r.contacts[k].name, "contact");
+      for (std::size_t k = before; k < r.contacts.size(); ++k) {
+        unique_name(c, r.contacts[k].name, "contact");
+        const Ctx seg = c.child("segments");
+        contact_keys.push_back(!c.has("segments") ? c.child("name") : seg.has("prefix") ? seg.child("prefix") : seg);
+      }
     }
+    // A case's name becomes a type and a header: the clash rules need every case's name.
+    std::vector<std::string> case_names;
+    for (const ContactSpec& s : r.contacts) case_names.push_back(s.name);
+    for (std::size_t k = 0; k < r.contacts.size(); ++k)
+      if (const std::string why = case_name_problem(r.contacts[k].name, r.name, case_names); !why.empty())
+        contact_keys[k].fail("contact case '" + r.contacts[k].name + "' at " + contact_keys[k].where() +
+                             " cannot name generated code: " + why + " (docs/robot-file.md, \"Names\")");
   }
 
   names.clear();

@@ -145,6 +145,11 @@ GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateO
 GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::string_view source_bytes,
                         const GenerateOptions& options = {});
 
+/// The rules of names.hpp on the robot's name and its contact cases' names (the robot-file parser
+/// applies them too, with the file and line); throws GenerateError naming the first name refused
+/// and why. generate() calls it before any work, emit_headers() before writing any text.
+void check_generated_names(const std::string& robot, const std::vector<std::string>& cases);
+
 /// One emitted file, path relative to the output directory (proprio/robots/<robot>/...).
 struct EmittedFile {
   std::filesystem::path path;
