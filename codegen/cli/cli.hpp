@@ -23,6 +23,12 @@ void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 
+enum class Bound { inclusive, exclusive };
+/// CLI11 check of a floating-point option: a finite number >= `min` (Bound::inclusive) or > `min`
+/// (Bound::exclusive). NaN and infinities are refused, which CLI11's own range checks let through;
+/// the message (CLI11 puts the option's name first) says what is allowed.
+CLI::Validator finite_number(double min, Bound bound);
+
 // load_model, parse_vec3, split_assignment, to_json, show_progress: cli_common.hpp.
 
 }  // namespace proprio::cli

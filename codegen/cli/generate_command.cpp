@@ -32,13 +32,16 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
   cmd->add_flag("--json", *json, "print the generation report as JSON");
   cmd->add_flag("--check", *check, "compare DIR's headers with a fresh generation instead of writing");
-  cmd->add_option("--tolerance", *tolerance, "--check: relative tolerance on numbers (docs/codegen.md)");
+  cmd->add_option("--tolerance", *tolerance, "--check: relative tolerance on numbers (docs/codegen.md)")
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_flag("--no-full", *no_full, "skip the full-shape headers (full/)");
   cmd->add_flag("--allow-unobservable", *allow,
                 "emit sensor sets with rank(H U_1) < r marked observable = false instead of failing");
-  cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)");
+  cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)")
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_option("--route", *route, "reduction route: auto | dense | ritz (docs/reduction.md)");
-  cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted");
+  cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted")
+      ->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--instantiate", *instantiate,
                   "also emit the estimators library (estimators.hpp, estimators.cpp) compiling Estimator<CASE, ..., STRATEGY> "
                   "once; CASE * for every case; repeatable (docs/codegen.md)");
