@@ -2,7 +2,8 @@
 //                  [--route R] [--ritz-tolerance T] [--instantiate CASE:STRATEGY ...] [--estimators-source FILE]
 // Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
 // nothing is written: the headers under DIR are compared numerically with a fresh generation
-// (exit status 1 and the first difference when they are not current).
+// (exit status 1 and the first difference when they are not current, or when the robot's folder
+// holds a file this generation would not write).
 #include <algorithm>
 #include <fstream>
 #include <iostream>
@@ -90,11 +91,17 @@ void add_generate_command(CLI::App& app) {
           current = false;
         }
       }
+      for (const auto& extra : codegen::unexpected_files(files, g.robot.name, *out)) {
+        std::cout << (std::filesystem::path(*out) / extra).string() << ": not written by this generation (stale or foreign)\n";
+        current = false;
+      }
       if (!current) throw codegen::GenerateError("generated headers under '" + *out + "' are not current; update with `proprio generate " + *robot_file + " --out " + *out + "`");
       std::cout << files.size() << " headers under " << *out << " are current\n";
       return;
     }
-    const auto written = codegen::write_files(files, *out);
+    const codegen::WrittenFiles written = codegen::write_files(files, g.robot.name, *out);
+    for (const auto& stale : written.removed)
+      std::cerr << "removed " << (std::filesystem::path(*out) / stale).string() << " (an earlier generation's, not written by this one)\n";
     if (*json) {
       std::cout << codegen::generation_report_json(g) << "\n";
       return;
@@ -103,7 +110,7 @@ void add_generate_command(CLI::App& app) {
       std::cout << c.model.name << ": r = " << c.model.r << ", H U_1 rank " << c.observability.hu1_rank
                 << (c.observability.observable() ? "" : " (NOT observable)") << ", lambda " << c.lambda
                 << (c.steady_state_gain.size() ? "" : ", no steady-state gain (DARE did not settle)") << "\n";
-    std::cout << "wrote " << written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
+    std::cout << "wrote " << written.written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
   });
 }
 

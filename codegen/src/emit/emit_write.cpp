@@ -4,7 +4,6 @@
 // by Eigen::Map and returned by value as fixed-size Eigen matrices (the model concept of
 // include/proprio/model.hpp). No timestamps, no absolute paths: the same input gives the same bytes.
 #include <cctype>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -481,28 +480,6 @@ std::vector<EmittedFile> emit_headers(const GeneratedRobot& g, bool full_shape) 
     for (const auto& c : g.cases) files.push_back({header_path(g, "full/" + c.model.name + ".hpp"), full_case_header(g, c)});
   }
   return files;
-}
-
-std::vector<std::filesystem::path> write_files(const std::vector<EmittedFile>& files, const std::filesystem::path& out_dir) {
-  std::vector<std::filesystem::path> written;
-  for (const auto& f : files) {
-    const std::filesystem::path target = out_dir / f.path;
-    std::error_code ec;
-    std::filesystem::create_directories(target.parent_path(), ec);
-    if (ec) throw GenerateError("cannot create directory '" + target.parent_path().string() + "': " + ec.message());
-    // Write to a temporary file and rename, so that a build never sees half a header.
-    const std::filesystem::path tmp = target.string() + ".tmp";
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw GenerateError("cannot write '" + tmp.string() + "'");
-      out << f.text;
-      if (!out) throw GenerateError("writing '" + tmp.string() + "' failed");
-    }
-    std::filesystem::rename(tmp, target, ec);
-    if (ec) throw GenerateError("cannot rename '" + tmp.string() + "' to '" + target.string() + "': " + ec.message());
-    written.push_back(target);
-  }
-  return written;
 }
 
 std::string generation_report_json(const GeneratedRobot& g, int indent) {

@@ -180,9 +180,24 @@ EstimatorInstance parse_estimator_instance(const std::string& text);
 /// set. Empty when `instances` is.
 std::vector<EmittedFile> emit_estimators(const GeneratedRobot& robot, const std::vector<EstimatorInstance>& instances);
 
-/// Write the files under `out_dir` (directories created). Returns the paths written.
-std::vector<std::filesystem::path> write_files(const std::vector<EmittedFile>& files,
-                                               const std::filesystem::path& out_dir);
+/// The files under `out_dir`/proprio/robots/<robot>/ that `files` does not hold, relative to
+/// `out_dir`, sorted: what an earlier run left (a case since removed, another --instantiate, an
+/// interrupted write) or what someone else put there. `proprio generate --check` reports them.
+std::vector<std::filesystem::path> unexpected_files(const std::vector<EmittedFile>& files, const std::string& robot,
+                                                    const std::filesystem::path& out_dir);
+
+struct WrittenFiles {
+  std::vector<std::filesystem::path> written;  ///< as given, under out_dir
+  std::vector<std::filesystem::path> removed;  ///< stale generated files of the old folder, relative to out_dir
+};
+/// Write `files` under `out_dir`. The robot's folder proprio/robots/<robot>/ is written as a whole
+/// next to itself and swapped in by one rename, so that a reader sees the old set or the new one,
+/// never a mix, and a failed write (a full disk) leaves the old set as it was. What the old folder
+/// held that the new set does not is removed and listed; a file there that proprio did not write
+/// (no generator banner) is refused by name before anything is written, since it would be lost.
+/// A file outside the folder (an absolute --estimators-source) is written through a temporary
+/// file and a rename.
+WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::string& robot, const std::filesystem::path& out_dir);
 
 /// `proprio generate --json`: robot, source, per case r, observability, gains' status.
 std::string generation_report_json(const GeneratedRobot& robot, int indent = 2);
