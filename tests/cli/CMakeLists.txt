@@ -7,6 +7,18 @@ if(TARGET proprio_cli)
     PROPRIO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/codegen/data"
     PROPRIO_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   add_dependencies(cli_test proprio_cli)
+
+  # `proprio generate` on hostile input (issue 24); it compiles the headers it generates.
+  get_target_property(eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  set(header_flags "-isystem '${PROJECT_SOURCE_DIR}/include'")
+  foreach(dir IN LISTS eigen_dirs)
+    string(APPEND header_flags " -isystem '${dir}'")
+  endforeach()
+  proprio_add_gtest(cli_generate_hostile_test generate_hostile_test.cpp LABELS cli)
+  target_compile_definitions(cli_generate_hostile_test PRIVATE
+    PROPRIO_CLI="$<TARGET_FILE:proprio_cli>" PROPRIO_CXX="${CMAKE_CXX_COMPILER}" PROPRIO_HEADER_FLAGS="${header_flags}")
+  target_include_directories(cli_generate_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
+  add_dependencies(cli_generate_hostile_test proprio_cli)
 endif()
 
 if(TARGET proprio-demo)
