@@ -50,6 +50,23 @@ TEST(WriteFiles, TheNewSetReplacesTheOldAndStaleFilesAreListed) {
   EXPECT_TRUE(unexpected_files(next, "arm", out).empty());
 }
 
+TEST(WriteFiles, AFileOutsideTheFolderIsWrittenWithTheSetAndNoTemporaryIsLeft) {
+  const fs::path out = scratch("outside");
+  const fs::path library = out / "build" / "arm_estimators.cpp";
+  fs::create_directories(library.parent_path());
+  const WrittenFiles w = write_files({header("proprio/robots/arm/arm.hpp", "new\n"), {library, "library\n"}}, "arm", out);
+  EXPECT_EQ(w.written, (std::vector<fs::path>{out / "proprio/robots/arm/arm.hpp", library}));
+  EXPECT_EQ(read_text(library), "library\n");
+  EXPECT_FALSE(fs::exists(library.string() + ".tmp"));
+  // A failed set leaves the file outside as it was.
+  EXPECT_THROW(write_files({{library, "other\n"}, header("proprio/robots/arm/arm.hpp", "x\n"),
+                            header("proprio/robots/arm/arm.hpp/x.hpp", "x\n")},
+                           "arm", out),
+               GenerateError);
+  EXPECT_EQ(read_text(library), "library\n");
+  EXPECT_FALSE(fs::exists(library.string() + ".tmp"));
+}
+
 TEST(WriteFiles, AFileProprioDidNotWriteIsRefusedByNameAndKept) {
   const fs::path out = scratch("foreign");
   write_files({header("proprio/robots/arm/arm.hpp", "old\n")}, "arm", out);

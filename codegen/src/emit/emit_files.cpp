@@ -110,9 +110,16 @@ WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::strin
   fs::remove_all(staging, ec);
   fs::create_directories(staging, ec);
   if (ec) throw GenerateError("cannot create directory '" + staging.string() + "': " + ec.message());
+  // A file outside the folder (a build system's fixed path) goes through a temporary file written
+  // with the folder's, and is renamed right after the swap.
+  std::vector<fs::path> outside;
   try {
     for (const EmittedFile& f : files) {
-      if (f.path.is_absolute()) continue;
+      if (f.path.is_absolute()) {
+        outside.push_back(f.path);
+        write_text(f.path.string() + ".tmp", f.text);
+        continue;
+      }
       if (!inside(f.path, folder)) throw GenerateError("internal: '" + f.path.string() + "' is outside '" + folder.string() + "'");
       write_text(staging / f.path.lexically_relative(folder), f.text);
     }
@@ -120,21 +127,14 @@ WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::strin
     if (!old.empty()) fs::remove_all(old, ec);
   } catch (...) {
     fs::remove_all(staging, ec);
+    for (const fs::path& p : outside) fs::remove(p.string() + ".tmp", ec);
     throw;
   }
-  for (const EmittedFile& f : files) {
-    if (!f.path.is_absolute()) {
-      result.written.push_back(out_dir / f.path);
-      continue;
-    }
-    // Outside the folder (a build system's fixed path): through a temporary file, so that a build
-    // never sees half a file.
-    const fs::path tmp = f.path.string() + ".tmp";
-    write_text(tmp, f.text);
-    fs::rename(tmp, f.path, ec);
-    if (ec) throw GenerateError("cannot rename '" + tmp.string() + "' to '" + f.path.string() + "': " + ec.message());
-    result.written.push_back(f.path);
+  for (const fs::path& p : outside) {
+    fs::rename(p.string() + ".tmp", p, ec);
+    if (ec) throw GenerateError("cannot rename '" + p.string() + ".tmp' to '" + p.string() + "': " + ec.message());
   }
+  for (const EmittedFile& f : files) result.written.push_back(f.path.is_absolute() ? f.path : out_dir / f.path);
   return result;
 }
 

@@ -195,8 +195,8 @@ struct WrittenFiles {
 /// never a mix, and a failed write (a full disk) leaves the old set as it was. What the old folder
 /// held that the new set does not is removed and listed; a file there that proprio did not write
 /// (no generator banner) is refused by name before anything is written, since it would be lost.
-/// A file outside the folder (an absolute --estimators-source) is written through a temporary
-/// file and a rename.
+/// A file outside the folder (an absolute --estimators-source) is written to a temporary file
+/// with the folder and renamed right after the swap.
 WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::string& robot, const std::filesystem::path& out_dir);
 
 /// `proprio generate --json`: robot, source, per case r, observability, gains' status.
