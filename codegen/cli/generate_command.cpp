@@ -2,7 +2,8 @@
 //                  [--route R] [--ritz-tolerance T] [--instantiate CASE:STRATEGY ...] [--estimators-source FILE]
 // Robot file -> fixed-size C++ model types per contact case (docs/codegen.md). With --check,
 // nothing is written: the headers under DIR are compared numerically with a fresh generation
-// (exit status 1 and the first difference when they are not current).
+// (exit status 1 and the first difference when they are not current, or when the robot's folder
+// holds a file this generation would not write).
 #include <algorithm>
 #include <fstream>
 #include <iostream>
@@ -32,13 +33,16 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
   cmd->add_flag("--json", *json, "print the generation report as JSON");
   cmd->add_flag("--check", *check, "compare DIR's headers with a fresh generation instead of writing");
-  cmd->add_option("--tolerance", *tolerance, "--check: relative tolerance on numbers (docs/codegen.md)");
+  cmd->add_option("--tolerance", *tolerance, "--check: relative tolerance on numbers (docs/codegen.md)")
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_flag("--no-full", *no_full, "skip the full-shape headers (full/)");
   cmd->add_flag("--allow-unobservable", *allow,
                 "emit sensor sets with rank(H U_1) < r marked observable = false instead of failing");
-  cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)");
+  cmd->add_option("--lambda", *lambda, "lambda of the static estimator (3.4); default r / E_0 (docs/codegen.md)")
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_option("--route", *route, "reduction route: auto | dense | ritz (docs/reduction.md)");
-  cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted");
+  cmd->add_option("--ritz-tolerance", *ritz_tolerance, "Ritz route: relative change of the leading Hankel values accepted")
+      ->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--instantiate", *instantiate,
                   "also emit the estimators library (estimators.hpp, estimators.cpp) compiling Estimator<CASE, ..., STRATEGY> "
                   "once; CASE * for every case; repeatable (docs/codegen.md)");
@@ -87,11 +91,17 @@ void add_generate_command(CLI::App& app) {
           current = false;
         }
       }
+      for (const auto& extra : codegen::unexpected_files(files, g.robot.name, *out)) {
+        std::cout << (std::filesystem::path(*out) / extra).string() << ": not written by this generation (stale or foreign)\n";
+        current = false;
+      }
       if (!current) throw codegen::GenerateError("generated headers under '" + *out + "' are not current; update with `proprio generate " + *robot_file + " --out " + *out + "`");
       std::cout << files.size() << " headers under " << *out << " are current\n";
       return;
     }
-    const auto written = codegen::write_files(files, *out);
+    const codegen::WrittenFiles written = codegen::write_files(files, g.robot.name, *out);
+    for (const auto& stale : written.removed)
+      std::cerr << "removed " << (std::filesystem::path(*out) / stale).string() << " (an earlier generation's, not written by this one)\n";
     if (*json) {
       std::cout << codegen::generation_report_json(g) << "\n";
       return;
@@ -100,7 +110,7 @@ void add_generate_command(CLI::App& app) {
       std::cout << c.model.name << ": r = " << c.model.r << ", H U_1 rank " << c.observability.hu1_rank
                 << (c.observability.observable() ? "" : " (NOT observable)") << ", lambda " << c.lambda
                 << (c.steady_state_gain.size() ? "" : ", no steady-state gain (DARE did not settle)") << "\n";
-    std::cout << "wrote " << written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
+    std::cout << "wrote " << written.written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
   });
 }
 
