@@ -1,7 +1,8 @@
 // proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--sensor-log FILE] [--force-log FILE]
-// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--json]: full-order PMI ground truth under random band-limited contact forces and chamber
-// pressures (algorithm: simulate.hpp, RandomInputOptions; files: docs/simulate-output.md), and the
-// synthetic twin of a recording (docs/recordings.md).
+// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--json]: full-order PMI ground
+// truth under random band-limited contact forces and chamber pressures (algorithm: simulate.hpp,
+// RandomInputOptions; files: docs/simulate-output.md), and the synthetic twin of a recording
+// (docs/recordings.md).
 #include <charconv>
 #include <iostream>
 

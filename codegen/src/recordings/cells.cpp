@@ -12,6 +12,12 @@
 
 namespace proprio::codegen::recordings {
 
+int index_of(const std::vector<std::string>& names, std::string_view s) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == s) return static_cast<int>(i);
+  return -1;
+}
+
 std::string_view trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
@@ -66,29 +72,33 @@ void check_times(const std::vector<double>& t, const std::vector<int>& lines, co
   }
 }
 
-void write_table(const std::filesystem::path& file, const std::string& preamble, const std::vector<std::string>& columns,
-                 const std::vector<double>& t, const Eigen::MatrixXd& values, char separator) {
+void write_text(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  if (!(out << text) || !out.flush()) throw RecordingError(file.string() + ": cannot write");
+}
+
+void write_table(const std::filesystem::path& file, const std::vector<std::string>& columns, const std::vector<double>& t,
+                 const Eigen::MatrixXd& values) {
   const Eigen::Index n = static_cast<Eigen::Index>(t.size());
   if (values.cols() != n || values.rows() + 1 != static_cast<Eigen::Index>(columns.size()))
     throw RecordingError(file.string() + ": the record's sizes disagree (" + std::to_string(n) + " times, " +
                          std::to_string(values.cols()) + " samples of " + std::to_string(values.rows()) + " values, " +
                          std::to_string(columns.size()) + " columns)");
-  std::string text = preamble;
+  std::string text;
   for (std::size_t c = 0; c < columns.size(); ++c) {
-    if (c) text += separator;
+    if (c) text += ',';
     text += columns[c];
   }
   text += '\n';
   for (Eigen::Index k = 0; k < n; ++k) {
     detail::append_number(text, t[static_cast<std::size_t>(k)]);
     for (Eigen::Index i = 0; i < values.rows(); ++i) {
-      text += separator;
+      text += ',';
       if (!std::isnan(values(i, k))) detail::append_number(text, values(i, k));
     }
     text += '\n';
   }
-  std::ofstream out(file, std::ios::binary);
-  if (!(out << text) || !out.flush()) throw RecordingError(file.string() + ": cannot write");
+  write_text(file, text);
 }
 
 }  // namespace proprio::codegen::recordings

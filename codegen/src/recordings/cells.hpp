@@ -9,6 +9,8 @@
 
 namespace proprio::codegen::recordings {
 
+/// Index of `s` in `names`, or -1.
+int index_of(const std::vector<std::string>& names, std::string_view s);
 /// `s` without blanks at either end.
 std::string_view trim(std::string_view s);
 /// The cells of `line` between `separator`s, each trimmed.
@@ -26,11 +28,12 @@ std::string cell_location(const std::string& source, int line, int column, const
 void check_times(const std::vector<double>& t, const std::vector<int>& lines, const std::string& source, int column,
                  const std::string& name);
 
-/// Write a recording: the header `columns` (the first `t`), then row k = t[k] and column k of
-/// `values` ((columns - 1) x samples), numbers exact to the bit, NaN as an empty cell; `separator`
-/// between cells. `preamble` goes before the header (a TRC file's). Throws RecordingError when the
-/// sizes disagree or the file cannot be written.
-void write_table(const std::filesystem::path& file, const std::string& preamble, const std::vector<std::string>& columns,
-                 const std::vector<double>& t, const Eigen::MatrixXd& values, char separator = ',');
+/// Write `text` to `file`; RecordingError when it cannot be written.
+void write_text(const std::filesystem::path& file, const std::string& text);
+/// Write a recording as CSV: the header `columns` (the first `t`), then row k = t[k] and column k
+/// of `values` ((columns - 1) x samples), numbers exact to the bit, NaN as an empty cell. Throws
+/// RecordingError when the sizes disagree or the file cannot be written.
+void write_table(const std::filesystem::path& file, const std::vector<std::string>& columns, const std::vector<double>& t,
+                 const Eigen::MatrixXd& values);
 
 }  // namespace proprio::codegen::recordings

@@ -12,11 +12,7 @@ using recordings::shown;
 using recordings::split_cells;
 using recordings::trim;
 
-int CsvTable::find(std::string_view name) const {
-  for (std::size_t c = 0; c < columns.size(); ++c)
-    if (columns[c] == name) return static_cast<int>(c);
-  return -1;
-}
+int CsvTable::find(std::string_view name) const { return recordings::index_of(columns, name); }
 
 CsvTable parse_csv_table(std::istream& in, const std::string& source) {
   CsvTable table;

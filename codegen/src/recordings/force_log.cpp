@@ -9,7 +9,7 @@ const std::vector<std::string> kColumns = {"t", "fx", "fy", "fz"};
 
 ForceLog force_log_from_table(const CsvTable& table) {
   for (std::size_t c = 0; c < table.columns.size(); ++c)
-    if (table.columns[c] != "t" && table.columns[c] != "fx" && table.columns[c] != "fy" && table.columns[c] != "fz")
+    if (recordings::index_of(kColumns, table.columns[c]) < 0)
       throw RecordingError(table.source + ": line 1, column " + std::to_string(c + 1) + ": `" + table.columns[c] +
                            "` is not a column of a force log: expected t, fx, fy, fz");
   int index[4];
@@ -32,7 +32,7 @@ ForceLog force_log_from_table(const CsvTable& table) {
 ForceLog read_force_log(const std::filesystem::path& file) { return force_log_from_table(read_csv_table(file)); }
 
 void write_force_log(const std::filesystem::path& file, const ForceLog& log) {
-  recordings::write_table(file, "", kColumns, log.t, log.force);
+  recordings::write_table(file, kColumns, log.t, log.force);
 }
 
 }  // namespace proprio::codegen

@@ -11,13 +11,9 @@
 namespace proprio::codegen {
 namespace {
 
-constexpr char kAxes[3] = {'x', 'y', 'z'};
+using recordings::index_of;
 
-int index_of(const std::vector<std::string>& v, std::string_view s) {
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (v[i] == s) return static_cast<int>(i);
-  return -1;
-}
+constexpr char kAxes[3] = {'x', 'y', 'z'};
 
 bool is_trc(std::istream& in) {
   std::string first;
@@ -173,7 +169,7 @@ void write_markers(const std::filesystem::path& file, const MarkerRecord& rec) {
     std::vector<std::string> cols{"t"};
     for (const std::string& name : rec.markers)
       for (char a : kAxes) cols.push_back(name + "." + a);
-    recordings::write_table(file, "", cols, rec.t, rec.positions);
+    recordings::write_table(file, cols, rec.t, rec.positions);
     return;
   }
   // TRC in millimetres: the keys of the common writers; the rate from the first interval
@@ -204,8 +200,7 @@ void write_markers(const std::filesystem::path& file, const MarkerRecord& rec) {
     }
     text += '\n';
   }
-  std::ofstream out(file, std::ios::binary);
-  if (!(out << text) || !out.flush()) throw RecordingError(file.string() + ": cannot write");
+  recordings::write_text(file, text);
 }
 
 }  // namespace proprio::codegen

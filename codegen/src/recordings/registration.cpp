@@ -88,8 +88,7 @@ void write_marker_sites(const std::filesystem::path& file, const std::vector<Mar
     }
     text += '\n';
   }
-  std::ofstream out(file, std::ios::binary);
-  if (!(out << text) || !out.flush()) throw RecordingError(file.string() + ": cannot write");
+  recordings::write_text(file, text);
 }
 
 RigidTransform fit_rigid(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to) {

@@ -36,11 +36,7 @@ std::vector<std::string> chamber_names(const RobotSpec& robot) {
   return out;
 }
 
-bool contains(const std::vector<std::string>& v, std::string_view s) {
-  for (const std::string& x : v)
-    if (x == s) return true;
-  return false;
-}
+bool contains(const std::vector<std::string>& v, std::string_view s) { return recordings::index_of(v, s) >= 0; }
 
 }  // namespace
 
@@ -118,7 +114,7 @@ void write_sensor_log(const std::filesystem::path& file, const SensorLog& log) {
     values.middleRows(6 * i + 3, 3) = log.gyro.middleRows(3 * i, 3);
   }
   values.bottomRows(nc) = log.pressure;
-  recordings::write_table(file, "", columns_for(log.imus, log.chambers), log.t, values);
+  recordings::write_table(file, columns_for(log.imus, log.chambers), log.t, values);
 }
 
 }  // namespace proprio::codegen

@@ -1,7 +1,8 @@
 #pragma once
 // Recordings of a robot, real or simulated (thesis chapter 5): the sensor log, the motion-capture
-// markers and the force sensor's log that the replay and the identification read. Offline: the readers allocate and throw RecordingError, whose message
-// names the file, the line and the column (docs/recordings.md).
+// markers and the force sensor's log that the replay and the identification read. Offline: the
+// readers allocate and throw RecordingError, whose message names the file, the line and the
+// column (docs/recordings.md).
 #include <Eigen/Core>
 #include <filesystem>
 #include <iosfwd>
