@@ -1,5 +1,5 @@
 // proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--sensor-log FILE] [--force-log FILE]
-// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--json]: full-order PMI ground
+// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--pressure-ramp P,S] [--json]: full-order PMI ground
 // truth under random band-limited contact forces and chamber pressures (algorithm: simulate.hpp,
 // RandomInputOptions; files: docs/simulate-output.md), and the synthetic twin of a recording
 // (docs/recordings.md).
@@ -28,6 +28,12 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--force-cutoff", req->inputs.force_cutoff_hz, "force band limit (Hz)");
   cmd->add_option("--pressure-max", req->inputs.pressure_max, "chamber pressures lie in [0, this] (Pa)");
   cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)");
+  auto ramp = std::make_shared<std::vector<double>>();
+  cmd->add_option("--pressure-ramp", *ramp,
+                  "P_MAX,SECONDS: every chamber ramps from 0 to P_MAX Pa over SECONDS, then holds (quasi-static)")
+      ->delimiter(',')
+      ->expected(2)
+      ->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)");
   cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)");
   cmd->add_option("--sensor-log", req->sensor_log,
@@ -44,6 +50,10 @@ void add_simulate_command(CLI::App& app) {
     codegen::RobotSpec robot;
     const codegen::FemModel model = load_model(*robot_file, &robot);
     req->inputs.switch_period = *moving;
+    if (!ramp->empty()) {
+      req->inputs.pressure_max = (*ramp)[0];
+      req->inputs.pressure_ramp = (*ramp)[1];
+    }
     if (sites->rfind("auto:", 0) == 0) {
       const std::string count = sites->substr(5);
       int n = 0;

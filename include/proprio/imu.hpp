@@ -13,7 +13,7 @@
 // the gyro is integrated exactly over each sample (q <- q * exp(omega dt / 2)), then the tilt is
 // pulled toward the accelerometer's gravity direction with gain tilt_gain (1/s), only while
 // | |a| - g | < accel_tolerance * g (the thesis's "acceleration small enough").
-// WHAT IT CANNOT SEE: rotation about the gravity axis (heading / yaw, world z). The accelerometer
+// WHAT IT CANNOT SEE: rotation about the gravity axis (heading / yaw, about world up). The accelerometer
 // is blind to it, so that component is the integral of the gyro alone: it is exact only up to
 // the gyro's bias and noise, and drifts without bound. Relative displacements produced by a
 // rotation of the plate about the vertical therefore carry that drift; a placement whose IMUs
@@ -65,6 +65,9 @@ struct ImuFilterOptions {
   double tilt_gain = 2.0;         ///< 1/s, accelerometer correction of the tilt
   double gravity = 9.80665;       ///< m/s^2
   double accel_tolerance = 0.1;   ///< relative; no correction when |a| is farther from g
+  /// World up, the opposite of gravity, in the model's frame (unit): the robot file's `gravity`
+  /// key, -gravity / |gravity|; world z without it. Heading is the rotation about this axis.
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
 };
 
 /// World-from-body orientation from gyro + accelerometer (tilt observable, yaw gyro-only).
@@ -72,20 +75,23 @@ class ImuAttitudeFilter {
  public:
   Status init(const Eigen::Quaterniond& world_from_body, const ImuFilterOptions& o = ImuFilterOptions{}) noexcept {
     if (!world_from_body.coeffs().allFinite() || !(world_from_body.norm() > 0.0) || !(o.tilt_gain >= 0.0) ||
-        !(o.gravity > 0.0) || !(o.accel_tolerance >= 0.0))
+        !(o.gravity > 0.0) || !(o.accel_tolerance >= 0.0) || !o.up.allFinite() || !(o.up.norm() > 0.0))
       return status_ = Status::invalid_argument;
     q_ = world_from_body.normalized();
     opt_ = o;
+    opt_.up.normalize();
     return status_ = Status::ok;
   }
 
   /// Initial tilt from one accelerometer sample at rest, heading (yaw) set to `yaw` (unobservable).
   Status init_from_accel(const Eigen::Vector3d& accel, double yaw = 0.0,
                          const ImuFilterOptions& o = ImuFilterOptions{}) noexcept {
-    if (!accel.allFinite() || !(accel.norm() > 0.0)) return status_ = Status::invalid_argument;
-    // body-frame up direction; the rotation taking it onto world z gives the tilt
-    const Eigen::Quaterniond tilt = rotation_between(accel.normalized(), Eigen::Vector3d::UnitZ());
-    return init(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * tilt, o);
+    if (!accel.allFinite() || !(accel.norm() > 0.0) || !o.up.allFinite() || !(o.up.norm() > 0.0))
+      return status_ = Status::invalid_argument;
+    // body-frame up direction; the rotation taking it onto world up gives the tilt
+    const Eigen::Vector3d up = o.up.normalized();
+    const Eigen::Quaterniond tilt = rotation_between(accel.normalized(), up);
+    return init(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, up)) * tilt, o);
   }
 
   /// Integrates one sample over dt. NaN/Inf input: rejected_nan, orientation unchanged.
@@ -100,7 +106,7 @@ class ImuAttitudeFilter {
     const double an = s.accel.norm();
     if (an > 0.0 && std::abs(an - opt_.gravity) < opt_.accel_tolerance * opt_.gravity) {
       const Eigen::Vector3d up_meas = s.accel / an;                                  // body frame
-      const Eigen::Vector3d up_est = q_.conjugate() * Eigen::Vector3d::UnitZ();      // body frame
+      const Eigen::Vector3d up_est = q_.conjugate() * opt_.up;                       // body frame
       const Eigen::Vector3d corr = opt_.tilt_gain * dt * up_meas.cross(up_est);     // no component about gravity (yaw)
       if (corr.norm() > 0.0) q_ = q_ * Eigen::Quaterniond(Eigen::AngleAxisd(corr.norm(), corr.normalized()));
     }

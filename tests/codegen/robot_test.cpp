@@ -238,6 +238,11 @@ TEST(RobotTest, OtherRanges) {
   EXPECT_NE(error_of(with("normal: [0, 0, 2]", "normal: [0, 0]")).find("list of 3 numbers"), std::string::npos);
   EXPECT_NE(error_of(with("normal: [0, 0, 2]", "normal: [0, 0, 0]")).find("must be non-zero"), std::string::npos);
   EXPECT_NE(error_of("name: [unclosed").find("not valid YAML"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "gravity: [0, 0]\n").find("'gravity' must be a list of 3 numbers"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "gravity: [0, 0, 0]\n").find("'gravity' must be a non-zero vector"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "gravity: [0, 0, -9810]\n").find("of at most 1000 m/s^2"), std::string::npos);
+  EXPECT_FALSE(parse_robot(kMinimal).gravity.has_value());
+  EXPECT_EQ(*parse_robot(kMinimal + "gravity: [0, -9.81, 0]\n").gravity, Eigen::Vector3d(0, -9.81, 0));
 }
 
 TEST(RobotTest, RegionNeedsExactlyOneKind) {

@@ -589,6 +589,49 @@ TEST(Scenario, StartsAtTheStaticEquilibriumOfTheFirstInputs) {
   EXPECT_GT(v_rest, 0.01);  // m/s: 0.37 N on 100 N/m springs from rest
 }
 
+TEST(Scenario, UnderGravityTheRecordStartsAtRestInTheSaggedShape) {
+  pc::FemModel model = pc::test::spring_model(pc::test::cube_mesh(true), 100.0, 0.01, 0.0, 0.0);
+  model.body_load = Eigen::VectorXd::Constant(model.n(), -0.01 * 9.81);  // a load on every free dof
+  pc::RandomInputOptions o;
+  o.duration = 0.1;
+  o.pressure_max = 0.0;
+  const pc::InputSeries inputs = pc::RandomInputs(o).generate(model.p());  // no force: force_rms 0
+  double vmax = 0.0;
+  Eigen::VectorXd x0, x_end;
+  pc::ScenarioOptions so;
+  so.observer = [&](long k, const pc::PmiSimulator& sim) {
+    if (k == 0) x0 = sim.x();
+    x_end = sim.x();
+    vmax = std::max(vmax, sim.v().norm());
+  };
+  (void)pc::simulate(model, inputs, {}, so);
+  EXPECT_LT((model.K * x0 - model.body_load).norm(), 1e-10 * model.body_load.norm());
+  EXPECT_LT(vmax, 1e-9);                                  // at rest, and it stays there
+  EXPECT_LT((x_end - x0).norm(), 1e-10 * x0.norm());
+}
+
+TEST(RandomInputs, PressureRampRisesToTheMaximumAndHolds) {
+  pc::RandomInputOptions o;
+  o.duration = 1.0;
+  o.dt = 0.01;
+  o.pressure_max = 1000.0;
+  o.pressure_ramp = 0.5;
+  const pc::InputSeries s = pc::RandomInputs(o).generate(2);
+  EXPECT_EQ(s.pressure(0, 0), 0.0);
+  EXPECT_NEAR(s.pressure(1, 25), 500.0, 1e-9);  // half way up the raised cosine
+  EXPECT_EQ(s.pressure(0, 50), 1000.0);
+  EXPECT_EQ(s.pressure(1, 100), 1000.0);
+  for (Eigen::Index k = 1; k <= 100; ++k) EXPECT_GE(s.pressure(0, k), s.pressure(0, k - 1));
+  // The forces are drawn as without the ramp.
+  o.pressure_ramp = 0.0;
+  o.force_rms = 1.0;
+  const pc::InputSeries random = pc::RandomInputs(o).generate(2);
+  o.pressure_ramp = 0.5;
+  EXPECT_EQ(pc::RandomInputs(o).generate(2).force, random.force);
+  o.pressure_ramp = -1.0;
+  EXPECT_THROW(pc::RandomInputs{o}, pc::Error);
+}
+
 TEST(Scenario, WritesTimeseriesSnapshotsAndMetadata) {
   const pc::FemModel model = pc::test::spring_model(pc::test::cube_mesh(true), 100.0, 0.01, 2.0, 1e-4);
   pc::RandomInputOptions o;

@@ -34,6 +34,26 @@ TEST(Imu, InitialTiltFromGravity) {
   EXPECT_EQ(f.init_from_accel(Eigen::Vector3d::Zero()), Status::invalid_argument);
 }
 
+TEST(Imu, WorldUpFromTheRobotsGravity) {
+  // A robot lying on its side: gravity along -y of the model's frame. At rest, the accelerometer of
+  // a body aligned with the model reads +g along y; with up = +y the filter finds no tilt, and it
+  // holds that orientation while the tilt correction runs.
+  ImuFilterOptions o;
+  o.up = Eigen::Vector3d(0, 2, 0);  // normalised by the filter
+  RawImuSample s;
+  s.accel = Eigen::Vector3d(0, 9.80665, 0);
+  ImuAttitudeFilter f;
+  ASSERT_EQ(f.init_from_accel(s.accel, 0.0, o), Status::ok);
+  EXPECT_LT(angle_between(f.orientation(), Eigen::Quaterniond::Identity()), 1e-12);
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(f.update(s, 0.01), Status::ok);
+  EXPECT_LT(angle_between(f.orientation(), Eigen::Quaterniond::Identity()), 1e-12);
+  // With the default up (world z) the same reading is a quarter turn of tilt.
+  ASSERT_EQ(f.init_from_accel(s.accel), Status::ok);
+  EXPECT_NEAR(angle_between(f.orientation(), Eigen::Quaterniond::Identity()), kPi / 2, 1e-12);
+  o.up = Eigen::Vector3d::Zero();
+  EXPECT_EQ(f.init_from_accel(s.accel, 0.0, o), Status::invalid_argument);
+}
+
 TEST(Imu, TracksRotationAndCorrectsTiltError) {
   ImuAttitudeFilter f;
   // start 0.2 rad off in tilt: the accelerometer must pull it back

@@ -78,24 +78,32 @@ SparseMatrix pattern(const Mesh& mesh, const std::vector<int>& free_of_global, i
 }
 
 /// K and M on the free dofs: element matrices scattered into the pattern (no triplet list, so
-/// memory stays at the size of the result also at 10^5 dofs).
-void assemble_matrices(const Mesh& mesh, const Material& material, const std::vector<int>& free_of_global, int n,
-                       SparseMatrix& K, SparseMatrix& M) {
-  check_material(material);
+/// memory stays at the size of the result also at 10^5 dofs). With `G`, also the n x 3 body load
+/// of unit acceleration: G(i, c) = sum over the element's dofs b along c of Me(i, b), clamped dofs
+/// included (the consistent load integral of rho N_i dV).
+void assemble_matrices(const Mesh& mesh, const fem_detail::Lame& lame, double density,
+                       const std::vector<int>& free_of_global, int n, SparseMatrix& K, SparseMatrix& M,
+                       Eigen::MatrixXd* G = nullptr) {
   check_mesh(mesh);
   K = pattern(mesh, free_of_global, n);
   M = K;
-  const fem_detail::Lame lame = fem_detail::lame(material);
+  if (G) G->setZero(n, 3);
   const int k = mesh.nodes_per_element();
   Eigen::MatrixXd Ke, Me;
   std::vector<int> dofs(static_cast<std::size_t>(3 * k));
   const int* outer = K.outerIndexPtr();
   const int* inner = K.innerIndexPtr();
   for (int e = 0; e < mesh.element_count(); ++e) {
-    fem_detail::element_matrices(mesh, e, lame, material.density, Ke, Me);
+    fem_detail::element_matrices(mesh, e, lame, density, Ke, Me);
     for (int a = 0; a < k; ++a)
       for (int c = 0; c < 3; ++c)
         dofs[static_cast<std::size_t>(3 * a + c)] = free_of_global[static_cast<std::size_t>(3 * mesh.elements(a, e) + c)];
+    if (G)
+      for (int la = 0; la < 3 * k; ++la) {
+        const int i = dofs[static_cast<std::size_t>(la)];
+        if (i < 0) continue;
+        for (int lb = 0; lb < 3 * k; ++lb) (*G)(i, lb % 3) += Me(la, lb);
+      }
     for (int lb = 0; lb < 3 * k; ++lb) {
       const int j = dofs[static_cast<std::size_t>(lb)];
       if (j < 0) continue;
@@ -161,7 +169,8 @@ UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material)
   std::vector<int> identity(static_cast<std::size_t>(n));
   for (int g = 0; g < n; ++g) identity[static_cast<std::size_t>(g)] = g;
   UnclampedMatrices out;
-  assemble_matrices(mesh, material, identity, n, out.K, out.M);
+  check_material(material);
+  assemble_matrices(mesh, fem_detail::lame(material), material.density, identity, n, out.K, out.M);
   return out;
 }
 
@@ -186,7 +195,11 @@ FemModel assemble(const RobotSpec& robot, const Mesh& mesh) {
     model.global_of_free.push_back(g);
   }
   const int n = model.n();
-  assemble_matrices(mesh, model.material, model.free_of_global, n, model.K, model.M);
+  check_material(model.material);
+  Eigen::MatrixXd G;
+  assemble_matrices(mesh, fem_detail::lame(model.material), model.material.density, model.free_of_global, n, model.K,
+                    model.M, robot.gravity ? &G : nullptr);
+  if (robot.gravity) model.body_load = G * *robot.gravity;
 
   for (const auto& spec : robot.contacts)
     model.contacts.push_back(fem_detail::contact_group(mesh, spec, model.free_of_global, n));
@@ -201,6 +214,19 @@ FemModel assemble(const RobotSpec& robot, const Mesh& mesh) {
   // Vertex nodes of flat tri6 faces carry exactly zero pressure load: drop round-off entries.
   model.B_p = B.sparseView(B.size() > 0 ? B.cwiseAbs().maxCoeff() : 1.0, 1e-14);
   return model;
+}
+
+MaterialBasis material_basis(const FemModel& model) {
+  MaterialBasis b;
+  SparseMatrix M_unused;
+  assemble_matrices(model.mesh, {1.0, 0.0}, 1.0, model.free_of_global, model.n(), b.K_lambda, b.M_1, &b.G_1);
+  assemble_matrices(model.mesh, {0.0, 1.0}, 1.0, model.free_of_global, model.n(), b.K_mu, M_unused);
+  return b;
+}
+
+SparseMatrix MaterialBasis::K(double youngs_modulus, double poisson_ratio) const {
+  const fem_detail::Lame l = fem_detail::lame({youngs_modulus, poisson_ratio, 1.0, 0.0, 0.0});
+  return l.lambda * K_lambda + l.mu * K_mu;
 }
 
 FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out,

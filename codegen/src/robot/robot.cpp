@@ -263,7 +263,7 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
   const Ctx root(root_node, "", &label);
   if (!root_node.IsMap()) root.fail("a robot file must be a YAML mapping at top level");
   root.only_keys({"name", "geometry", "mesh", "material", "fixed", "contacts", "actuation", "sensors",
-                  "simulation", "reduction"});
+                  "simulation", "reduction", "gravity"});
   RobotSpec r;
 
   const Ctx name = root.required("name");
@@ -402,6 +402,16 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
     const Ctx s = root.child("simulation");
     s.only_keys({"dt"});
     if (s.has("dt")) r.simulation.dt = s.child("dt").positive();
+  }
+
+  if (root.has("gravity")) {
+    const Ctx g = root.child("gravity");
+    const Eigen::Vector3d v = g.as_vec3();
+    // 1000 m/s^2 (100 g) is far beyond any robot's bench; above it a typo (mm/s^2?) is likelier.
+    if (!(v.norm() > 0.0 && v.norm() <= 1000.0))
+      g.fail("'gravity' must be a non-zero vector [gx, gy, gz] in m/s^2 of at most 1000 m/s^2 (e.g. [0, 0, -9.81]); "
+             "leave the key out for no gravity load");
+    r.gravity = v;
   }
 
   if (root.has("reduction")) {

@@ -24,6 +24,7 @@ struct PmiSimulator::Impl {
   SparseMatrix M, K, M2;
   std::vector<SparseMatrix> contact_loads;  // A_e of each contact case (n x 3)
   SparseMatrix B_p;                         // n x p
+  Eigen::VectorXd body_load;                // n, or empty (FemModel::body_load)
   int chambers = 0;
   bool from_model = false;
   int contact_case = -1;
@@ -87,6 +88,10 @@ PmiSimulator::PmiSimulator(const FemModel& model, int contact_case, double dt)
                        " x " + std::to_string(s.chambers));
     s.B_p = model.B_p;
   }
+  if (model.body_load.size() > 0) {
+    if (model.body_load.size() != n) throw ModelError("PMI: the body load's size is not the model's dof count");
+    s.body_load = model.body_load;
+  }
   s.setup(model.C());
   set_contact_case(contact_case);
 }
@@ -129,6 +134,7 @@ void PmiSimulator::step(const Eigen::Vector3d& f, const Eigen::VectorXd& p) {
   else
     s.u.setZero();
   if (s.chambers > 0) s.u.noalias() += s.B_p * p;
+  if (s.body_load.size() > 0) s.u += s.body_load;
   s.advance();
 }
 

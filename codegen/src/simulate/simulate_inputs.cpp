@@ -178,6 +178,8 @@ RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(opti
   require(o.pressure_max >= 0.0 && std::isfinite(o.pressure_max),
           "maximum pressure must be >= 0, got " + std::to_string(o.pressure_max) + " Pa");
   require(o.ramp >= 0.0, "ramp must be >= 0, got " + std::to_string(o.ramp) + " s");
+  require(o.pressure_ramp >= 0.0 && std::isfinite(o.pressure_ramp),
+          "pressure ramp must be >= 0, got " + std::to_string(o.pressure_ramp) + " s");
   require(o.warmup >= 0.0 && o.warmup / o.dt <= 1e8, "warm-up must lie in [0, 10^8 dt], got " + std::to_string(o.warmup) + " s");
   require(o.switch_period >= 0.0,
           "switch period must be >= 0, got " + std::to_string(o.switch_period) + " s");
@@ -244,7 +246,8 @@ InputSeries RandomInputs::generate(int chamber_count) const {
       const double y =
           pressure_scale * pressure_state[static_cast<std::size_t>(c)].apply(pressure_filter,
                                                                               normal.next());
-      s.pressure(c, k) = fade_in * std::clamp(o.pressure_max * (0.5 + y / 6.0), 0.0, o.pressure_max);
+      s.pressure(c, k) = o.pressure_ramp > 0.0 ? o.pressure_max * raised_cosine(t, o.pressure_ramp)
+                                               : fade_in * std::clamp(o.pressure_max * (0.5 + y / 6.0), 0.0, o.pressure_max);
     }
   }
   return s;

@@ -88,18 +88,20 @@ nlohmann::json options_json(const RandomInputOptions& o, const SimulationRecord&
           {"warmup_s", o.warmup},
           {"pressure_max_Pa", o.pressure_max},
           {"pressure_cutoff_hz", o.pressure_cutoff_hz},
+          {"pressure_ramp_s", o.pressure_ramp},
           {"ramp_s", o.ramp},
           {"contact_schedule", schedule},
           {"switch_period_s", o.switch_period},
           {"switch_taper_s", o.switch_taper}};
 }
 
-// x = K^-1 (A_e f_0 + B_p p_0) for the first sample's contact case, force and pressures.
-Eigen::VectorXd static_equilibrium(const FemModel& model, const InputSeries& inputs) {
+// x = K^-1 (A_e f + B_p p + M g): the static equilibrium under these inputs and the body load.
+Eigen::VectorXd static_equilibrium(const FemModel& model, int contact_case, const Eigen::Vector3d& force,
+                                   const Eigen::VectorXd& pressure) {
   Eigen::VectorXd u = Eigen::VectorXd::Zero(model.n());
-  const int c = inputs.contact.front();
-  if (c >= 0) u += model.contacts[static_cast<std::size_t>(c)].A_e * inputs.force.col(0);
-  if (model.p() > 0) u += model.B_p * inputs.pressure.col(0);
+  if (contact_case >= 0) u += model.contacts[static_cast<std::size_t>(contact_case)].A_e * force;
+  if (model.p() > 0) u += model.B_p * pressure;
+  if (model.body_load.size() > 0) u += model.body_load;
   if (u.squaredNorm() == 0.0) return u;
   const Eigen::VectorXd x = model.K_factor()->solve(u);
   if (!x.allFinite()) throw Error("simulate: the static equilibrium solve failed");
@@ -150,7 +152,12 @@ SimulationRecord simulate(const FemModel& model, const InputSeries& inputs,
   r.energy.resize(N + 1);
 
   PmiSimulator sim(model, inputs.contact.front(), inputs.dt);
-  if (options.start_at_static_equilibrium) sim.set_state(static_equilibrium(model, inputs), Eigen::VectorXd::Zero(model.n()));
+  // Under gravity the robot is at rest when its record starts: sagged, not in its mesh's shape.
+  if (options.start_at_static_equilibrium || model.body_load.size() > 0) {
+    const double w = options.start_at_static_equilibrium ? 1.0 : 0.0;
+    sim.set_state(static_equilibrium(model, inputs.contact.front(), w * inputs.force.col(0), w * inputs.pressure.col(0)),
+                  Eigen::VectorXd::Zero(model.n()));
+  }
   r.setup_time_s = seconds_since(setup_start);
 
   const auto run_start = Clock::now();
@@ -348,7 +355,10 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
       log.imus.push_back(imu.name);
     }
     for (const Chamber& c : model.chambers) log.chambers.push_back(c.name);  // the robot file's, in its order
-    synth.emplace(model, std::move(plates), request.imu_noise, inputs.seed + 1);
+    if (robot.gravity)
+      synth.emplace(model, std::move(plates), request.imu_noise, inputs.seed + 1, *robot.gravity);
+    else
+      synth.emplace(model, std::move(plates), request.imu_noise, inputs.seed + 1);
     const Eigen::Index m = static_cast<Eigen::Index>(log.imus.size()), ns = series.steps() + 1;
     log.accel.resize(3 * m, ns);
     log.gyro.resize(3 * m, ns);

@@ -50,6 +50,10 @@ struct FemModel {
   /// n x p: column c is the consistent load of unit pressure on chamber c (integral of N_i n dA,
   /// n pointing into the material, i.e. pressure pushes the cavity wall outward).
   SparseMatrix B_p;
+  /// n: the consistent body load M g of the robot file's `gravity` (integral of rho N_i g dV,
+  /// clamped neighbours included); empty without gravity. Every simulation from this model adds
+  /// it to its load, and starts from the static equilibrium under it (the robot at rest).
+  Eigen::VectorXd body_load;
 
   int n() const { return static_cast<int>(global_of_free.size()); }
   int q() const { return 3; }
@@ -89,6 +93,19 @@ FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
 /// spec is stored in `robot_out` when not null.
 FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out = nullptr,
                     const std::function<void(const std::string&)>& stage = {});
+
+/// The model's matrices as linear functions of the material (MATH.md §10, notes): isotropic linear
+/// elasticity is linear in the Lame parameters and the mass in the density, so
+///   K(E, nu) = lambda K_lambda + mu K_mu,  lambda = E nu / ((1 + nu)(1 - 2 nu)),  mu = E / (2 (1 + nu)),
+///   M(rho) = rho M_1,   body load f_g = rho G_1 g,
+/// on the model's free dofs (n x n, n x 3). Two assemblies; throws ModelError as assemble() does.
+struct MaterialBasis {
+  SparseMatrix K_lambda, K_mu, M_1;
+  Eigen::MatrixXd G_1;  ///< column c: the body load of unit density under unit acceleration along c
+  /// K for Young's modulus E (Pa) and Poisson ratio nu (the caller keeps nu in (-1, 0.5)).
+  SparseMatrix K(double youngs_modulus, double poisson_ratio) const;
+};
+MaterialBasis material_basis(const FemModel& model);
 
 /// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
 /// (shape functions of the element containing the point, found through the inverse of its

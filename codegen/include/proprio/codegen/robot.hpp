@@ -128,6 +128,10 @@ struct RobotSpec {
   SensorsSpec sensors;
   SimulationSpec simulation;
   ReductionSpec reduction;
+  /// World gravity in the model's frame (m/s^2), `gravity:`. When given, the model carries the
+  /// body load M g (FemModel::body_load) and the IMUs' gravity direction is this one; when not
+  /// (the thesis's setting), no body load, and IMU synthesis takes gravity along -z.
+  std::optional<Eigen::Vector3d> gravity;
   std::filesystem::path source;  ///< the robot file it was read from (empty when parsed from text)
 };
 

@@ -116,7 +116,9 @@ struct ButterworthLowpass {
 ///     round(warmup / dt) samples' normals (same channel order) whose outputs are dropped.
 ///  3. Force component c: f_c,k = w_k * (force_mean_c + force_rms * y_c,k), clipped to
 ///     [-force_peak, force_peak] when force_peak > 0. Pressure of chamber c: p_c,k = w_k * clamp(pressure_max (1/2 +
-///     y_c,k / 6), 0, pressure_max): mean half the range, +-3 standard deviations span it.
+///     y_c,k / 6), 0, pressure_max): mean half the range, +-3 standard deviations span it. With
+///     pressure_ramp > 0 instead p_c,k = pressure_max * r(t_k), r the raised cosine from 0 to 1 over
+///     pressure_ramp s, then 1 (the thesis's quasi-static ramp, §5.2); the normals are drawn all the same.
 ///  4. The envelope w_k in [0, 1] is a raised-cosine fade-in over `ramp` s from t = 0 (the robot
 ///     starts at rest, with no step in the inputs). With a moving contact it also fades the
 ///     force (only the force) out and in again over `switch_taper` s on each side of a switch.
@@ -136,6 +138,7 @@ struct RandomInputOptions {
                                     ///< contact that presses rather than pushes and pulls)
   double pressure_max = 20e3;       ///< Pa: pressures lie in [0, pressure_max] (>= 0)
   double pressure_cutoff_hz = 2.0;  ///< Butterworth cutoff of the pressures, in (0, 1/(2 dt))
+  double pressure_ramp = 0.0;       ///< s; > 0: every chamber ramps from 0 to pressure_max (step 3)
   double ramp = 0.2;                ///< s, fade-in of all inputs (>= 0)
   double warmup = 0.0;              ///< s (>= 0): the filters first run this long with the
                                     ///< outputs dropped, so sample 0 is already stationary
