@@ -4,7 +4,7 @@
 # placement, IMU synthesis), simulate (full-order PMI, inputs, runs), emit (generated headers),
 # io (Matrix Market, VTU, number text, progress line), linalg (the dense decompositions behind
 # plain functions, instantiated once), recordings (sensor logs, markers,
-# force logs, marker registration). A
+# force logs, marker registration), identify (material identification from markers, Ceres). A
 # module's public headers are in include/proprio/codegen/ (their names as before), its private
 # headers next to its sources; a private header of another module is included by its folder
 # ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp): no central list to edit.
@@ -14,6 +14,7 @@ find_package(Spectra REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Ceres REQUIRED)
 
 file(GLOB PROPRIO_CODEGEN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(proprio_codegen STATIC ${PROPRIO_CODEGEN_SOURCES})
@@ -22,7 +23,7 @@ target_include_directories(proprio_codegen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_compile_features(proprio_codegen PUBLIC cxx_std_20)
 target_link_libraries(proprio_codegen
   PUBLIC proprio::proprio Eigen3::Eigen CHOLMOD::CHOLMOD nlohmann_json::nlohmann_json
-  PRIVATE proprio_warnings Gmsh::Gmsh Spectra::Spectra yaml-cpp)
+  PRIVATE proprio_warnings Gmsh::Gmsh Spectra::Spectra yaml-cpp Ceres::ceres)
 set_target_properties(proprio_codegen PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB PROPRIO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

@@ -1,0 +1,256 @@
+// The Ceres fit of the identification (MATH.md §10): one residual block per seen marker and frame,
+//   r = (R c + t - site - d(theta)) / sigma,
+// the camera pose (R as an angle-axis vector, t) by automatic differentiation, the marker model's
+// d(theta) through one shared prediction of every marker at every frame, whose derivatives are
+// central differences of whole predictions (a model run is far cheaper than thousands of
+// per-block differences would be). A Huber loss keeps a swapped marker from pulling the fit.
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <string>
+
+#include "marker_fit.hpp"
+#include "proprio/codegen/error.hpp"
+
+namespace proprio::codegen::identify_detail {
+
+Theta theta_of(const Material& m) {
+  Theta t;
+  t << std::log(m.youngs_modulus), m.poisson_ratio, std::log(m.density), m.rayleigh_mass, m.rayleigh_stiffness;
+  return t;
+}
+
+Material material_of(const Theta& t, Material base) {
+  base.youngs_modulus = std::exp(t[0]);
+  base.poisson_ratio = t[1];
+  base.density = std::exp(t[2]);
+  base.rayleigh_mass = t[3];
+  base.rayleigh_stiffness = t[4];
+  return base;
+}
+
+namespace {
+
+constexpr double kNuMin = -0.9, kNuMax = 0.49;
+
+/// Central-difference step of parameter i: relative for the logarithms, scaled for the others
+/// (alpha ~ 1/s, beta ~ ms for a soft robot; the floors keep a zero start differentiable).
+double step(const Theta& theta, int i) {
+  static constexpr std::array<double, kParameters> floor{1.0, 0.1, 1.0, 1e-2, 1e-5};
+  return 1e-5 * std::max(std::abs(theta[i]), floor[static_cast<std::size_t>(i)]);
+}
+
+/// Every marker's displacement at every frame for the last theta asked, and its derivatives.
+class SharedPrediction {
+ public:
+  SharedPrediction(MarkerModel& model, const std::array<bool, kParameters>& free) : model_(model), free_(free) {}
+
+  const Eigen::MatrixXd& values(const double* theta) {
+    const Theta t = Eigen::Map<const Theta>(theta);
+    if (!have_values_ || t != values_at_) {
+      model_.predict(t, D_);
+      values_at_ = t;
+      have_values_ = true;
+    }
+    return D_;
+  }
+
+  const std::array<Eigen::MatrixXd, kParameters>& jacobian(const double* theta) {
+    const Theta t = Eigen::Map<const Theta>(theta);
+    if (!have_jacobian_ || t != jacobian_at_) {
+      Eigen::MatrixXd plus, minus;
+      for (int i = 0; i < kParameters; ++i) {
+        if (!free_[static_cast<std::size_t>(i)]) {
+          dD_[static_cast<std::size_t>(i)].setZero(D_.rows(), D_.cols());
+          continue;
+        }
+        if (model_.derivative(i, t, dD_[static_cast<std::size_t>(i)])) continue;
+        Theta a = t, b = t;
+        double h = step(t, i);
+        if (i == 1) h = std::min(h, 0.5 * (0.4999 - t[1]));  // stay below nu = 0.5
+        a[i] += h;
+        b[i] -= h;
+        model_.predict(a, plus);
+        model_.predict(b, minus);
+        dD_[static_cast<std::size_t>(i)] = (plus - minus) / (2.0 * h);
+      }
+      jacobian_at_ = t;
+      have_jacobian_ = true;
+    }
+    return dD_;
+  }
+
+ private:
+  MarkerModel& model_;
+  std::array<bool, kParameters> free_;
+  Theta values_at_, jacobian_at_;
+  bool have_values_ = false, have_jacobian_ = false;
+  Eigen::MatrixXd D_;
+  std::array<Eigen::MatrixXd, kParameters> dD_;
+};
+
+/// d(theta) of one marker at one frame (3 residuals, one block of kParameters).
+class MarkerDisplacement : public ceres::SizedCostFunction<3, kParameters> {
+ public:
+  MarkerDisplacement(SharedPrediction& shared, int marker, int frame) : shared_(shared), row_(3 * marker), col_(frame) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::MatrixXd& D = shared_.values(parameters[0]);
+    for (int r = 0; r < 3; ++r) residuals[r] = D(row_ + r, col_);
+    if (!std::isfinite(residuals[0]) || !std::isfinite(residuals[1]) || !std::isfinite(residuals[2])) return false;
+    if (jacobians && jacobians[0]) {
+      const auto& dD = shared_.jacobian(parameters[0]);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < kParameters; ++c) jacobians[0][r * kParameters + c] = dD[static_cast<std::size_t>(c)](row_ + r, col_);
+    }
+    return true;
+  }
+
+ private:
+  SharedPrediction& shared_;
+  int row_, col_;
+};
+
+struct MarkerResidual {
+  MarkerResidual(SharedPrediction& shared, const Observation& o, double sigma)
+      : displacement(new MarkerDisplacement(shared, o.marker, o.frame)), camera(o.camera), site(o.site),
+        inv_sigma(1.0 / sigma) {}
+
+  template <class T>
+  bool operator()(const T* angle_axis, const T* translation, const T* theta, T* r) const {
+    const T c[3] = {T(camera.x()), T(camera.y()), T(camera.z())};
+    T p[3];
+    ceres::AngleAxisRotatePoint(angle_axis, c, p);
+    T d[3];
+    if (!displacement(theta, d)) return false;
+    for (int i = 0; i < 3; ++i) r[i] = (p[i] + translation[i] - T(site[i]) - d[i]) * T(inv_sigma);
+    return true;
+  }
+
+  ceres::CostFunctionToFunctor<3, kParameters> displacement;
+  Eigen::Vector3d camera, site;
+  double inv_sigma;
+};
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+}  // namespace
+
+FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observations, int markers,
+                      const Theta& theta0, const RigidTransform& pose0, const FitSettings& settings) {
+  if (observations.empty()) throw Error("identify: no marker observation to fit");
+  SharedPrediction shared(model, settings.free);
+  Theta theta = theta0;
+  double angle_axis[3], translation[3] = {pose0.translation.x(), pose0.translation.y(), pose0.translation.z()};
+  const Eigen::Matrix3d R0 = pose0.rotation;  // column-major, as ceres::RotationMatrixToAngleAxis reads it
+  ceres::RotationMatrixToAngleAxis(R0.data(), angle_axis);
+
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::HuberLoss loss(settings.robust_threshold);
+  for (const Observation& o : observations)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<MarkerResidual, 3, 3, 3, kParameters>(
+                                 new MarkerResidual(shared, o, settings.sigma)),
+                             &loss, angle_axis, translation, theta.data());
+  std::vector<int> held;
+  for (int i = 0; i < kParameters; ++i)
+    if (!settings.free[static_cast<std::size_t>(i)]) held.push_back(i);
+  if (held.size() == static_cast<std::size_t>(kParameters)) {
+    problem.SetParameterBlockConstant(theta.data());
+  } else {
+    if (!held.empty()) problem.SetManifold(theta.data(), new ceres::SubsetManifold(kParameters, held));
+    if (settings.free[1]) {
+      problem.SetParameterLowerBound(theta.data(), 1, kNuMin);
+      problem.SetParameterUpperBound(theta.data(), 1, kNuMax);
+    }
+    for (int i : {3, 4})
+      if (settings.free[static_cast<std::size_t>(i)]) problem.SetParameterLowerBound(theta.data(), i, 0.0);
+  }
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = settings.max_iterations;
+  options.function_tolerance = 1e-12;
+  options.gradient_tolerance = 1e-14;
+  options.parameter_tolerance = 1e-12;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable())
+    throw Error("identify: the fit failed (Ceres: " + summary.message + ")");
+
+  FitResult out;
+  out.theta = theta;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  Eigen::Matrix3d R;
+  ceres::AngleAxisToRotationMatrix(angle_axis, R.data());
+  out.pose.rotation = R;
+  out.pose.translation = Eigen::Vector3d(translation[0], translation[1], translation[2]);
+
+  // The robust-weighted Fisher information of (theta, pose tangent), whitened by sigma: J^T W J.
+  const Eigen::MatrixXd& D = shared.values(theta.data());
+  const auto& dD = shared.jacobian(theta.data());
+  constexpr int np = kParameters + 6;
+  Eigen::Matrix<double, np, np> F = Eigen::Matrix<double, np, np>::Zero();
+  std::vector<double> weight_sum(static_cast<std::size_t>(markers), 0.0), count(static_cast<std::size_t>(markers), 0.0);
+  double inlier_ss = 0.0, inlier_n = 0.0;
+  const double a = settings.robust_threshold;
+  for (const Observation& o : observations) {
+    const Eigen::Vector3d Rc = R * o.camera;
+    const Eigen::Vector3d raw = Rc + out.pose.translation - o.site - D.block<3, 1>(3 * o.marker, o.frame);
+    const double s = raw.squaredNorm() / (settings.sigma * settings.sigma);
+    const double w = s <= a * a ? 1.0 : a / std::sqrt(s);  // Huber's rho'(s)
+    weight_sum[static_cast<std::size_t>(o.marker)] += w;
+    count[static_cast<std::size_t>(o.marker)] += 1.0;
+    if (w == 1.0) {
+      inlier_ss += raw.squaredNorm();
+      inlier_n += 3.0;
+    }
+    Eigen::Matrix<double, 3, np> J;
+    for (int i = 0; i < kParameters; ++i)
+      J.col(i) = -dD[static_cast<std::size_t>(i)].block<3, 1>(3 * o.marker, o.frame);
+    J.block<3, 3>(0, kParameters) = -skew(Rc);  // d(exp(w) R c)/dw at w = 0
+    J.block<3, 3>(0, kParameters + 3).setIdentity();
+    F.noalias() += (w / (settings.sigma * settings.sigma)) * J.transpose() * J;
+  }
+  for (int m = 0; m < markers; ++m)
+    out.marker_weight.push_back(count[static_cast<std::size_t>(m)] > 0 ? weight_sum[static_cast<std::size_t>(m)] / count[static_cast<std::size_t>(m)] : 0.0);
+  int free_count = 6;
+  for (bool f : settings.free) free_count += f ? 1 : 0;
+  out.sigma_estimate = inlier_n > free_count ? std::sqrt(inlier_ss / (inlier_n - free_count)) : settings.sigma;
+
+  // Covariance of the free entries: the pseudo-inverse on the free block (held rows are zero).
+  std::vector<int> idx;
+  for (int i = 0; i < np; ++i)
+    if (i >= kParameters || settings.free[static_cast<std::size_t>(i)]) idx.push_back(i);
+  Eigen::MatrixXd Ff(idx.size(), idx.size());
+  for (std::size_t r = 0; r < idx.size(); ++r)
+    for (std::size_t c = 0; c < idx.size(); ++c) Ff(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = F(idx[r], idx[c]);
+  // Scale to unit diagonal so that the eigenvalue cut is about information, not units.
+  const Eigen::VectorXd scale = Ff.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd Fs = scale.asDiagonal() * Ff * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Fs);
+  const double cut = 1e-12 * eig.eigenvalues().cwiseAbs().maxCoeff();
+  Eigen::VectorXd inv = eig.eigenvalues();
+  // A direction the data do not inform gets a variance of 10^12 of the best-informed one's: large
+  // enough that the parameters along it are judged not identifiable, finite so no NaN spreads.
+  for (Eigen::Index i = 0; i < inv.size(); ++i) inv[i] = 1.0 / std::max(inv[i], cut);
+  const Eigen::MatrixXd cov = scale.asDiagonal() * eig.eigenvectors() * inv.asDiagonal() *
+                              eig.eigenvectors().transpose() * scale.asDiagonal();
+  out.theta_covariance.setZero();
+  for (std::size_t r = 0; r < idx.size(); ++r)
+    for (std::size_t c = 0; c < idx.size(); ++c)
+      if (idx[r] < kParameters && idx[c] < kParameters)
+        out.theta_covariance(idx[r], idx[c]) = cov(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+  return out;
+}
+
+}  // namespace proprio::codegen::identify_detail

@@ -1,0 +1,243 @@
+// The identification's marker models (MATH.md §10) and its input samples.
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <string>
+#include <utility>
+
+#include "marker_fit.hpp"
+#include "proprio/codegen/error.hpp"
+#include "proprio/codegen/modes.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
+
+namespace proprio::codegen::identify_detail {
+namespace {
+
+/// Missing samples (NaN) of one channel, linear between the nearest seen ones (held at the ends).
+/// Throws RecordingError when the channel has no sample at all.
+void fill_missing(const std::vector<double>& t, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> v,
+                  const std::string& what) {
+  const Eigen::Index n = v.size();
+  Eigen::Index prev = -1;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (std::isnan(v[k])) continue;
+    if (prev < 0)
+      for (Eigen::Index j = 0; j < k; ++j) v[j] = v[k];
+    else
+      for (Eigen::Index j = prev + 1; j < k; ++j) {
+        const double w = (t[static_cast<std::size_t>(j)] - t[static_cast<std::size_t>(prev)]) /
+                         (t[static_cast<std::size_t>(k)] - t[static_cast<std::size_t>(prev)]);
+        v[j] = (1.0 - w) * v[prev] + w * v[k];
+      }
+    prev = k;
+  }
+  if (prev < 0) throw RecordingError(what + " has no sample: every cell is empty or NaN");
+  for (Eigen::Index j = prev + 1; j < n; ++j) v[j] = v[prev];
+}
+
+/// Linear interpolation weights of time t in the uniform samples t0 + k dt (k = 0..n-1).
+std::pair<Eigen::Index, double> locate(double t, double t0, double dt, Eigen::Index n) {
+  const double s = std::clamp((t - t0) / dt, 0.0, static_cast<double>(n - 1));
+  const Eigen::Index k = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(s)), n - 2);
+  return {std::max<Eigen::Index>(k, 0), s - static_cast<double>(std::max<Eigen::Index>(k, 0))};
+}
+
+class QuasiStatic final : public MarkerModel {
+ public:
+  QuasiStatic(const MaterialBasis& basis, Eigen::MatrixXd loads, const SparseMatrix& T, Eigen::MatrixXd frame_inputs)
+      : basis_(basis), loads_(std::move(loads)), T_(T), U_(std::move(frame_inputs)) {}
+
+  // D = (G_u U + rho g 1^T) / E with [G_u, g] = T K_1(nu)^-1 [B, G_1 g].
+  void predict(const Theta& theta, Eigen::MatrixXd& D) override { combine(response(theta[1]).G, theta, D); }
+
+  // d/d ln E = -D, d/d ln rho = the gravity part, d/d nu from dK_1^-1 = -K_1^-1 (dK_1/dnu) K_1^-1.
+  bool derivative(int i, const Theta& theta, Eigen::MatrixXd& dD) override {
+    const Response& r = response(theta[1]);
+    const Eigen::Index q = U_.rows();
+    if (i == 0) {
+      combine(r.G, theta, dD);
+      dD = -dD;
+    } else if (i == 1) {
+      combine(r.dG, theta, dD);
+    } else if (i == 2) {
+      dD.resize(r.G.rows(), U_.cols());
+      dD.colwise() = (std::exp(theta[2]) / std::exp(theta[0])) * r.G.col(q);
+    } else {
+      dD.setZero(r.G.rows(), U_.cols());
+    }
+    return true;
+  }
+
+ private:
+  struct Response {
+    double nu;
+    Eigen::MatrixXd G, dG;  // T K_1^-1 [B, G_1 g] and its derivative in nu
+  };
+
+  void combine(const Eigen::MatrixXd& G, const Theta& theta, Eigen::MatrixXd& D) const {
+    const Eigen::Index q = U_.rows();
+    D.noalias() = G.leftCols(q) * U_;
+    D.colwise() += std::exp(theta[2]) * G.col(q);
+    D /= std::exp(theta[0]);
+  }
+
+  const Response& response(double nu) {
+    for (const Response& r : cache_)
+      if (r.nu == nu) return r;
+    const SparseCholesky K(basis_.K(1.0, nu), "K", "is the model clamped?");
+    // Lame parameters at E = 1: lambda = nu / ((1 + nu)(1 - 2 nu)), mu = 1 / (2 (1 + nu)).
+    const double den = (1.0 + nu) * (1.0 - 2.0 * nu);
+    const SparseMatrix dK = ((1.0 + 2.0 * nu * nu) / (den * den)) * basis_.K_lambda -
+                            (0.5 / ((1.0 + nu) * (1.0 + nu))) * basis_.K_mu;
+    const Eigen::MatrixXd X = K.solve(loads_);
+    if (cache_.size() == 4) cache_.pop_front();
+    cache_.push_back({nu, T_ * X, -(T_ * K.solve(Eigen::MatrixXd(dK * X)))});
+    return cache_.back();
+  }
+
+  const MaterialBasis& basis_;
+  Eigen::MatrixXd loads_;  // n x (q + 1): [B, G_1 g]
+  const SparseMatrix& T_;
+  Eigen::MatrixXd U_;      // q x frames
+  std::deque<Response> cache_;
+};
+
+class Modal final : public MarkerModel {
+ public:
+  Modal(const MaterialBasis& basis, double nu, const Eigen::MatrixXd& loads, const SparseMatrix& T,
+        const InputSamples& inputs, const std::vector<double>& frame_t, int modes)
+      : dt_(inputs.dt) {
+    const SparseMatrix K1 = basis.K(1.0, nu);
+    ModeSolver solver(K1, basis.M_1);
+    const Modes& m = solver.grow(std::min<int>(modes, static_cast<int>(K1.rows()) - 1));
+    const int k = std::min<int>(modes, static_cast<int>(m.eigenvalues.size()));
+    lambda_ = m.eigenvalues.head(k);
+    const Eigen::MatrixXd Phi = m.shapes.leftCols(k);
+    const Eigen::Index q = inputs.u.rows();
+    const Eigen::MatrixXd L = Phi.transpose() * loads;  // k x (q + 1)
+    Tm_ = T * Phi;
+    const Eigen::MatrixXd S = T * solver.solve(loads) - Tm_ * lambda_.cwiseInverse().asDiagonal() * L;
+    Lu_ = L.leftCols(q) * inputs.u;
+    Lg_ = L.col(q);
+    const Eigen::Index n = inputs.u.cols();
+    frame_k_.resize(frame_t.size());
+    frame_w_.resize(frame_t.size());
+    Eigen::MatrixXd Uf(q, static_cast<Eigen::Index>(frame_t.size()));
+    for (std::size_t f = 0; f < frame_t.size(); ++f) {
+      std::tie(frame_k_[f], frame_w_[f]) = locate(frame_t[f], inputs.t0, inputs.dt, n);
+      Uf.col(static_cast<Eigen::Index>(f)) = inputs.at(frame_t[f]);
+    }
+    Su_ = S.leftCols(q) * Uf;
+    Sg_ = S.col(q);
+  }
+
+  void predict(const Theta& theta, Eigen::MatrixXd& D) override {
+    const double E = std::exp(theta[0]), rho = std::exp(theta[2]), alpha = theta[3], beta = theta[4];
+    const Eigen::Index k = lambda_.size(), n = Lu_.cols();
+    Z_.resize(k, n);
+    for (Eigen::Index i = 0; i < k; ++i) {
+      // PMI (MATH.md §2) of  rho z'' + c z' + s z = l:  M1 v+ = l - M2 v - s z,  z+ = z + T/2 (v + v+).
+      const double s = E * lambda_[i], c = alpha * rho + beta * s;
+      const double M1 = rho / dt_ + c / 2 + s * dt_ / 4, M2 = -rho / dt_ + c / 2 + s * dt_ / 4;
+      double z = (Lu_(i, 0) + rho * Lg_[i]) / s, v = 0.0;  // static equilibrium of the first sample
+      for (Eigen::Index j = 0; j < n; ++j) {
+        Z_(i, j) = z;
+        const double l = Lu_(i, j) + rho * Lg_[i];
+        const double v_next = (l - M2 * v - s * z) / M1;
+        z += dt_ / 2 * (v + v_next);
+        v = v_next;
+      }
+    }
+    const Eigen::Index frames = static_cast<Eigen::Index>(frame_k_.size());
+    Zf_.resize(k, frames);
+    for (Eigen::Index f = 0; f < frames; ++f) {
+      const Eigen::Index j = frame_k_[static_cast<std::size_t>(f)];
+      const double w = frame_w_[static_cast<std::size_t>(f)];
+      Zf_.col(f) = (1.0 - w) * Z_.col(j) + w * Z_.col(std::min(j + 1, n - 1));
+    }
+    D.noalias() = Tm_ * Zf_;
+    D += Su_ / E;
+    D.colwise() += (rho / E) * Sg_;
+  }
+
+ private:
+  double dt_;
+  Eigen::VectorXd lambda_, Lg_, Sg_;
+  Eigen::MatrixXd Tm_, Lu_, Su_, Z_, Zf_;
+  std::vector<Eigen::Index> frame_k_;
+  std::vector<double> frame_w_;
+};
+
+Eigen::MatrixXd load_columns(const SparseMatrix& B, const MaterialBasis& basis, const Eigen::Vector3d& gravity) {
+  Eigen::MatrixXd loads(B.rows(), B.cols() + 1);
+  loads.leftCols(B.cols()) = Eigen::MatrixXd(B);
+  loads.col(B.cols()) = basis.G_1 * gravity;
+  return loads;
+}
+
+}  // namespace
+
+Eigen::VectorXd InputSamples::at(double t) const {
+  const auto [k, w] = locate(t, t0, dt, u.cols());
+  if (u.cols() == 1) return u.col(0);
+  return (1.0 - w) * u.col(k) + w * u.col(k + 1);
+}
+
+InputSamples input_samples(const IdentificationRecord& record, int chambers) {
+  const SensorLog& log = record.inputs;
+  const std::size_t n = log.samples();
+  if (n < 2) throw RecordingError("the inputs log has " + std::to_string(n) + " samples; at least 2 are needed");
+  if (log.pressure.rows() != chambers)
+    throw RecordingError("the inputs log has " + std::to_string(log.pressure.rows()) + " chamber columns, the robot " +
+                         std::to_string(chambers));
+  InputSamples s;
+  s.t0 = log.t.front();
+  s.dt = (log.t.back() - log.t.front()) / static_cast<double>(n - 1);
+  for (std::size_t k = 1; k < n; ++k)
+    if (std::abs(log.t[k] - log.t[k - 1] - s.dt) > 0.01 * s.dt)
+      throw RecordingError("the inputs log's sampling is not uniform: samples " + std::to_string(k - 1) + " and " +
+                           std::to_string(k) + " are " + std::to_string(log.t[k] - log.t[k - 1]) +
+                           " s apart, the mean period is " + std::to_string(s.dt) + " s (the model steps uniformly)");
+  s.u.setZero(3 + chambers, static_cast<Eigen::Index>(n));
+  for (int c = 0; c < chambers; ++c) {
+    s.u.row(3 + c) = log.pressure.row(c);
+    fill_missing(log.t, s.u.row(3 + c), "the inputs log's column '" + log.chambers[static_cast<std::size_t>(c)] + ".p'");
+  }
+  if (record.force) {
+    const ForceLog& f = *record.force;
+    if (f.samples() < 2) throw RecordingError("the force log has fewer than 2 samples");
+    const double half = 0.5 * s.dt;
+    if (f.t.front() > log.t.front() + half || f.t.back() < log.t.back() - half)
+      throw RecordingError("the force log (t from " + std::to_string(f.t.front()) + " to " + std::to_string(f.t.back()) +
+                           " s) does not cover the inputs log (" + std::to_string(log.t.front()) + " to " +
+                           std::to_string(log.t.back()) + " s)");
+    Eigen::Matrix3Xd force = f.force;
+    for (int c = 0; c < 3; ++c)
+      fill_missing(f.t, force.row(c), std::string("the force log's column 'f") + "xyz"[c] + "'");
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = log.t[k];
+      while (j + 2 < f.samples() && f.t[j + 1] < t) ++j;
+      const double w = std::clamp((t - f.t[j]) / (f.t[j + 1] - f.t[j]), 0.0, 1.0);
+      s.u.block<3, 1>(0, static_cast<Eigen::Index>(k)) =
+          (1.0 - w) * force.col(static_cast<Eigen::Index>(j)) + w * force.col(static_cast<Eigen::Index>(j + 1));
+    }
+  }
+  return s;
+}
+
+std::unique_ptr<MarkerModel> quasi_static_model(const MaterialBasis& basis, const SparseMatrix& B,
+                                                const Eigen::Vector3d& gravity, const SparseMatrix& T,
+                                                const InputSamples& inputs, const std::vector<double>& frame_t) {
+  Eigen::MatrixXd U(inputs.u.rows(), static_cast<Eigen::Index>(frame_t.size()));
+  for (std::size_t f = 0; f < frame_t.size(); ++f) U.col(static_cast<Eigen::Index>(f)) = inputs.at(frame_t[f]);
+  return std::make_unique<QuasiStatic>(basis, load_columns(B, basis, gravity), T, std::move(U));
+}
+
+std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, double nu, const SparseMatrix& B,
+                                         const Eigen::Vector3d& gravity, const SparseMatrix& T,
+                                         const InputSamples& inputs, const std::vector<double>& frame_t, int modes) {
+  return std::make_unique<Modal>(basis, nu, load_columns(B, basis, gravity), T, inputs, frame_t, modes);
+}
+
+}  // namespace proprio::codegen::identify_detail
