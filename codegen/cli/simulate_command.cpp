@@ -35,6 +35,8 @@ void add_simulate_command(CLI::App& app) {
       ->expected(2)
       ->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)");
+  auto cases = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--case", *cases, "contact case the force presses (repeatable: the cases --move-contact visits; default all, or the first)");
   cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)");
   cmd->add_option("--sensor-log", req->sensor_log,
                   "also write the raw IMU and pressure log a robot would record (docs/recordings.md)");
@@ -45,11 +47,25 @@ void add_simulate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--marker-noise", req->marker_noise, "standard deviation of each marker coordinate (m)")
       ->capture_default_str();
+  cmd->add_option("--marker-rate", req->marker_rate, "marker frames per second (0 = every sample)")
+      ->check(finite_number(0.0, Bound::inclusive))
+      ->capture_default_str();
+  cmd->add_option("--marker-missing", req->marker_missing, "fraction of marker cells left empty (occlusions), in [0, 1)")
+      ->check(finite_number(0.0, Bound::inclusive))
+      ->capture_default_str();
+  auto camera = std::make_shared<std::vector<double>>();
+  cmd->add_option("--camera", *camera,
+                  "DEG,METRES: write the markers in a camera frame turned DEG about a random axis and METRES away (seed + 3)")
+      ->delimiter(',')
+      ->expected(2)
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
     const codegen::FemModel model = load_model(*robot_file, &robot);
     req->inputs.switch_period = *moving;
+    for (const std::string& c : *cases) req->inputs.contact_schedule.push_back(model.contact_index(c));
+    if (!camera->empty()) req->camera_to_model = codegen::random_camera((*camera)[0], (*camera)[1], req->inputs.seed + 3);
     if (!ramp->empty()) {
       req->inputs.pressure_max = (*ramp)[0];
       req->inputs.pressure_ramp = (*ramp)[1];
@@ -69,11 +85,16 @@ void add_simulate_command(CLI::App& app) {
     show_progress("");
     nlohmann::json files = nlohmann::json::array();
     for (const auto& f : s.files) files.push_back(f.string());
-    const nlohmann::json j = {{"robot", robot.name}, {"dir", s.dir.string()}, {"n", s.n}, {"steps", s.steps},
+    nlohmann::json j = {{"robot", robot.name}, {"dir", s.dir.string()}, {"n", s.n}, {"steps", s.steps},
                               {"dt", s.dt}, {"force_rms_n", s.force_rms},
                               {"max_probe_displacement_m", s.max_probe_displacement},
                               {"final_energy_j", s.final_energy}, {"setup_time_s", s.setup_time_s},
                               {"wall_time_s", s.wall_time_s}, {"step_time_us", s.step_time_us}, {"files", files}};
+    if (!req->markers.empty()) {
+      const Eigen::Matrix3d& R = s.camera_to_model.rotation;
+      j["camera_to_model"] = {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
+                              {"translation_m", to_json(s.camera_to_model.translation)}};
+    }
     if (*json) {
       std::cout << j.dump(2) << "\n";
       return;

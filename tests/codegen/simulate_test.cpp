@@ -733,6 +733,7 @@ simulation: {dt: 0.002}
   request.marker_sites = {{"tip", Eigen::Vector3d(0.01, 0.01, 0.06)}, {"mid", Eigen::Vector3d(0.0, 0.01, 0.03)},
                           {"corner", Eigen::Vector3d(0.02, 0.02, 0.06)}};
   request.marker_noise = 0.0;
+  request.camera_to_model = pc::random_camera(10.0, 0.05, 9);  // markers at 100 Hz, every 5th sample
   const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, request, dir);
   EXPECT_EQ(summary.steps, 200);
   EXPECT_EQ(summary.dt, 0.002);
@@ -770,7 +771,10 @@ simulation: {dt: 0.002}
   // markers without noise: the site plus the probe's displacement at the same point (top_centre = tip)
   const pc::MarkerRecord markers = pc::read_markers(dir / "markers.trc");
   ASSERT_EQ(markers.markers, (std::vector<std::string>{"tip", "mid", "corner"}));
-  ASSERT_EQ(markers.frames(), 201u);
+  ASSERT_EQ(markers.frames(), 41u);
+  EXPECT_EQ(markers.t[10], 50 * 0.002);
+  EXPECT_NEAR(Eigen::AngleAxisd(request.camera_to_model.rotation).angle(), 10.0 * M_PI / 180.0, 1e-12);
+  EXPECT_NEAR(request.camera_to_model.translation.norm(), 0.05, 1e-15);
   EXPECT_EQ(pc::read_marker_sites(dir / "markers.trc.sites").size(), 3u);
   // the tip marker's site is the top_centre probe: the same displacement, sample by sample
   std::ifstream series(dir / "timeseries.csv");
@@ -786,8 +790,9 @@ simulation: {dt: 0.002}
   double moved = 0.0;
   for (std::size_t k = 0; k <= 200; k += 50)
     for (int a = 0; a < 3; ++a) {
-      const double u = markers.positions(a, static_cast<Eigen::Index>(k)) - request.marker_sites[0].at[a];
-      EXPECT_NEAR(u, std::stod(rows[k + 1][static_cast<std::size_t>(ux + a)]), 1e-15);
+      const Eigen::Vector3d p = request.camera_to_model.apply(markers.positions.block<3, 1>(0, static_cast<Eigen::Index>(k / 5)));
+      const double u = p[a] - request.marker_sites[0].at[a];
+      EXPECT_NEAR(u, std::stod(rows[k + 1][static_cast<std::size_t>(ux + a)]), 1e-15 + 1e-12 * std::abs(u));
       moved = std::max(moved, std::abs(u));
     }
   EXPECT_GT(moved, 1e-6);

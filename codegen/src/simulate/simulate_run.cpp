@@ -1,10 +1,12 @@
 // Running a scenario on the full-order PMI scheme and writing the ground truth of `proprio
 // simulate` (file formats: docs/simulate-output.md).
+#include <Eigen/Geometry>
 #include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <numbers>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -383,6 +385,9 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   if (!request.markers.empty()) {
     if (!(request.marker_noise >= 0.0) || !std::isfinite(request.marker_noise))
       throw Error("simulate: the marker noise must be a finite standard deviation >= 0 (m)");
+    if (!(request.marker_missing >= 0.0 && request.marker_missing < 1.0))
+      throw Error("simulate: the fraction of missing marker cells must lie in [0, 1)");
+    if (!std::isfinite(request.marker_rate)) throw Error("simulate: the marker rate must be finite");
     if (sites.empty()) sites = spread_marker_sites(model, 10);
     const SparseMatrix T = marker_operator(model, sites, -1.0);
     const Eigen::Index nm = static_cast<Eigen::Index>(sites.size()), ns = series.steps() + 1;
@@ -391,13 +396,25 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
       rest.segment<3>(3 * j) = sites[static_cast<std::size_t>(j)].at;
       markers.markers.push_back(sites[static_cast<std::size_t>(j)].name);
     }
-    markers.positions.resize(3 * nm, ns);
-    markers.t.resize(static_cast<std::size_t>(ns));
-    marker_observer = [&, T, rest, rng = std::mt19937_64(inputs.seed + 2),
-                       normal = std::normal_distribution<double>(0.0, 1.0)](long k, const PmiSimulator& sim) mutable {
-      markers.positions.col(k) = rest + T * sim.x();
-      for (Eigen::Index i = 0; i < rest.size(); ++i) markers.positions(i, k) += request.marker_noise * normal(rng);
-      markers.t[static_cast<std::size_t>(k)] = series.time(k);
+    const long every = request.marker_rate > 0.0 ? std::max(1L, std::lround(1.0 / (request.marker_rate * series.dt))) : 1;
+    const Eigen::Index frames = (ns - 1) / every + 1;
+    markers.positions.resize(3 * nm, frames);
+    markers.t.resize(static_cast<std::size_t>(frames));
+    const Eigen::Matrix3d Rt = request.camera_to_model.rotation.transpose();
+    const Eigen::Vector3d t = request.camera_to_model.translation;
+    marker_observer = [&, T, rest, every, Rt, t, rng = std::mt19937_64(inputs.seed + 2),
+                       normal = std::normal_distribution<double>(0.0, 1.0),
+                       uniform = std::uniform_real_distribution<double>(0.0, 1.0)](long k, const PmiSimulator& sim) mutable {
+      if (k % every != 0) return;
+      const Eigen::Index f = k / every;
+      const Eigen::VectorXd p = rest + T * sim.x();
+      for (Eigen::Index j = 0; j < nm; ++j) {
+        Eigen::Vector3d c = Rt * (p.segment<3>(3 * j) - t);
+        for (int i = 0; i < 3; ++i) c[i] += request.marker_noise * normal(rng);
+        if (request.marker_missing > 0.0 && uniform(rng) < request.marker_missing) c.setConstant(std::nan(""));
+        markers.positions.block<3, 1>(3 * j, f) = c;
+      }
+      markers.t[static_cast<std::size_t>(f)] = series.time(k);
     };
   }
   if (imu_observer || marker_observer)
@@ -410,6 +427,7 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
 
   SimulateSummary summary;
   summary.dir = dir;
+  summary.camera_to_model = request.camera_to_model;
   summary.files = write_simulation(model, record, dir, robot.name, request.vtu);
   if (!request.sensor_log.empty()) {
     write_sensor_log(request.sensor_log, log);
@@ -444,6 +462,23 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   summary.step_time_us =
       summary.steps > 0 ? 1e6 * record.wall_time_s / static_cast<double>(summary.steps) : 0.0;
   return summary;
+}
+
+RigidTransform random_camera(double angle_deg, double distance_m, std::uint64_t seed) {
+  if (!std::isfinite(angle_deg) || !std::isfinite(distance_m) || distance_m < 0.0)
+    throw Error("simulate: the camera's angle and distance must be finite, the distance >= 0");
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto direction = [&] {
+    Eigen::Vector3d d;
+    do d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    while (!(d.norm() > 1e-9));
+    return Eigen::Vector3d(d.normalized());
+  };
+  RigidTransform c;
+  c.rotation = Eigen::AngleAxisd(angle_deg * std::numbers::pi / 180.0, direction()).toRotationMatrix();
+  c.translation = distance_m * direction();
+  return c;
 }
 
 }  // namespace proprio::codegen

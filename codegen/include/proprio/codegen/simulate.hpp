@@ -250,7 +250,20 @@ struct SimulateRequest {
   std::filesystem::path markers;
   std::vector<MarkerSite> marker_sites;
   double marker_noise = 0.5e-3;
+  /// Frames per second of the markers (a motion-capture rate): every round(1 / (rate dt))-th
+  /// sample; <= 0 or above 1 / dt: every sample.
+  double marker_rate = 100.0;
+  /// Fraction of the marker cells left empty (occlusions), drawn with the noise's generator.
+  double marker_missing = 0.0;
+  /// The camera: marker positions are written in its frame, p_camera = R^T (p_model - t), with
+  /// camera_to_model = (R, t) (identity: the model's frame).
+  RigidTransform camera_to_model;
 };
+
+/// A camera `angle_deg` degrees about a random axis and `distance_m` away in a random direction
+/// from the model's frame (std::mt19937_64(seed), directions uniform on the sphere): an unknown
+/// camera frame for a synthetic record.
+RigidTransform random_camera(double angle_deg, double distance_m, std::uint64_t seed);
 
 struct SimulateSummary {
   std::filesystem::path dir;
@@ -260,6 +273,7 @@ struct SimulateSummary {
   double dt = 0.0;
   double force_rms = 0.0;           ///< N, as used (automatic or given)
   double max_probe_displacement = 0.0;  ///< m, largest probe displacement norm over the run
+  RigidTransform camera_to_model;       ///< of the markers written (the request's)
   double final_energy = 0.0;        ///< J
   double setup_time_s = 0.0, wall_time_s = 0.0;
   double step_time_us = 0.0;        ///< mean wall time of one PMI step
