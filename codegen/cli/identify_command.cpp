@@ -40,6 +40,10 @@ void add_identify_command(CLI::App& app) {
   cmd->add_option("--holdout", options->holdout_fraction, "fraction of the last frames held out of the fit")
       ->check(finite_number(0.0, Bound::inclusive))
       ->capture_default_str();
+  cmd->add_option("--identifiable-fraction", options->identifiable_fraction,
+                  "a parameter whose standard deviation exceeds this fraction of its value is held at its prior")
+      ->check(finite_number(0.0, Bound::exclusive))
+      ->capture_default_str();
   cmd->add_option("--out", *out, "output folder")->required();
   cmd->add_flag("--json", *json, "print report.json");
   cmd->callback([=] {
@@ -92,7 +96,7 @@ void add_identify_command(CLI::App& app) {
       std::cout << p.name << " = " << p.value;
       if (p.fixed) std::cout << " (fixed)";
       else if (p.identifiable) std::cout << " [" << p.ci95_lo << ", " << p.ci95_hi << "] (" << p.stage << ")";
-      else if (std::isfinite(p.relative_std)) std::cout << " (not identifiable from this record: held at the prior)";
+      else if (!p.stage.empty()) std::cout << " (not identifiable from this record: held at the prior)";
       else std::cout << " (not estimated by this stage: the prior)";
       std::cout << "\n";
     }

@@ -140,6 +140,7 @@ TEST(Identify, DynamicStageRecoversTheMaterialFromANoiseFreeRecord) {
   IdentifyOptions o;
   o.stage = IdentifyStage::dynamic_only;
   o.marker_noise = 1e-4;
+  o.fixed["poisson_ratio"] = 0.45;  // nu free costs a mode solve per value: the bar measurement in docs/identify.md
   const IdentificationResult r = identify(start.robot, start.model, rec, o);
   EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 2e-3);
   EXPECT_NEAR(r.material.density / 1070, 1.0, 5e-3);
@@ -148,7 +149,8 @@ TEST(Identify, DynamicStageRecoversTheMaterialFromANoiseFreeRecord) {
     const double w = 2 * M_PI * r.modal_damping[static_cast<std::size_t>(i)].frequency_hz;
     EXPECT_NEAR(r.modal_damping[static_cast<std::size_t>(i)].damping_ratio / zeta(truth.robot.material, w), 1.0, 0.02) << i;
   }
-  EXPECT_EQ(r.parameters[1].stage, "");  // nu is not a dynamic-stage parameter
+  EXPECT_TRUE(r.parameters[1].fixed);
+  EXPECT_EQ(r.parameters[1].stage, "");
   EXPECT_EQ(r.parameters[1].value, 0.45);
   EXPECT_LT(r.marker_rms_m, 2e-5);
   EXPECT_LT(r.holdout_marker_rms_m, 2e-5);
@@ -250,6 +252,7 @@ TEST(Identify, ASwappedMarkerIsDownWeighted) {
   IdentifyOptions o;
   o.stage = IdentifyStage::dynamic_only;
   o.marker_noise = 1e-5;
+  o.fixed["poisson_ratio"] = 0.45;
   const IdentificationResult r = identify(start.robot, start.model, rec, o);
   EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 5e-3);
   EXPECT_EQ(r.outlier_markers.size(), 2u);

@@ -61,9 +61,13 @@ SparseMatrix input_matrix(const FemModel& model, const IdentificationRecord& rec
   return B;
 }
 
-double relative_std(const Theta& theta, const Eigen::Matrix<double, kParameters, kParameters>& cov, int i) {
+/// The standard deviation relative to the value (of ln E, ln rho: itself). A damping coefficient
+/// may rightly come out zero, at its bound: it is then measured against its prior instead.
+double relative_std(const Theta& theta, const Theta& prior, const Eigen::Matrix<double, kParameters, kParameters>& cov,
+                    int i) {
   const double sd = std::sqrt(std::max(cov(i, i), 0.0));
-  return identify_detail::logarithmic(i) ? sd : sd / std::abs(theta[i]);
+  if (identify_detail::logarithmic(i)) return sd;
+  return sd / std::max(std::abs(theta[i]), i >= 3 ? std::abs(prior[i]) : 0.0);
 }
 
 }  // namespace
@@ -153,17 +157,30 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   const bool run_dynamic = options.stage != IdentifyStage::static_only;
   std::unique_ptr<identify_detail::MarkerModel> marker_model =
       run_static ? identify_detail::quasi_static_model(basis, B, gravity, T, inputs, markers.t)
-                 : identify_detail::modal_model(basis, theta[1], B, gravity, T, inputs, markers.t, options.modes);
+                 : identify_detail::modal_model(basis, B, gravity, T, inputs, markers.t, options.modes);
 
-  // The camera-to-model map on the rest frame, against the sites where the prior model puts them at
-  // rest (under gravity the rest shape is not the mesh's).
+  // The camera-to-model map on the rest frame, against the sites where the model puts them at rest:
+  // under gravity the rest shape is not the mesh's, and its sag scales as rho / E, which the prior
+  // may have wrong by a factor; the scale of the prior's rest displacement that registers best wins.
   Eigen::MatrixXd D;
   marker_model->predict(theta, D);
-  std::vector<MarkerSite> rest_sites = sites;
   const auto rest = static_cast<Eigen::Index>(options.registration.frame);
-  if (rest < D.cols())
-    for (int j = 0; j < m; ++j) rest_sites[static_cast<std::size_t>(j)].at += D.block<3, 1>(3 * j, rest);
-  result.registration = register_markers(markers, rest_sites, options.registration);
+  std::optional<Registration> best;
+  std::string first_error;
+  for (const double scale : {1.0, 0.0, 0.5, 2.0, 0.25, 4.0}) {
+    std::vector<MarkerSite> rest_sites = sites;
+    if (rest < D.cols())
+      for (int j = 0; j < m; ++j) rest_sites[static_cast<std::size_t>(j)].at += scale * D.block<3, 1>(3 * j, rest);
+    try {
+      Registration r = register_markers(markers, rest_sites, options.registration);
+      if (!best || r.rms < best->rms) best = std::move(r);
+    } catch (const RecordingError& e) {
+      if (first_error.empty()) first_error = e.what();
+    }
+    if (D.cols() == 0 || D.col(std::min(rest, D.cols() - 1)).squaredNorm() == 0.0) break;  // nothing to scale
+  }
+  if (!best) throw RecordingError(first_error);
+  result.registration = *best;
   result.registration_rms_m = result.registration.rms;
   RigidTransform pose = result.registration.camera_to_model;
   // A rigid fit of k markers leaves 3k - 6 degrees of freedom to the noise.
@@ -196,7 +213,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
       double worst_std = options.identifiable_fraction;
       for (int i = 0; i < kParameters; ++i) {
         if (!wanted[static_cast<std::size_t>(i)]) continue;
-        const double r = relative_std(theta, cov, i);
+        const double r = relative_std(theta, theta_prior, cov, i);
         if (!(r <= worst_std)) {
           worst = i;
           worst_std = std::isnan(r) ? std::numeric_limits<double>::infinity() : r;
@@ -209,7 +226,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
           const double sd = std::sqrt(std::max(cov(i, i), 0.0));
           p.identifiable = true;
           p.stage = stage;
-          p.relative_std = relative_std(theta, cov, i);
+          p.relative_std = relative_std(theta, theta_prior, cov, i);
           if (identify_detail::logarithmic(i)) {
             p.ci95_lo = std::exp(theta[i] - 1.96 * sd);
             p.ci95_hi = std::exp(theta[i] + 1.96 * sd);
@@ -222,7 +239,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
       }
       IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(worst)];
       p.identifiable = false;
-      p.stage = "";
+      p.stage = stage;
       p.relative_std = worst_std;
       p.ci95_lo = p.ci95_hi = kNaN;
       wanted[static_cast<std::size_t>(worst)] = false;
@@ -236,8 +253,8 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   }
   if (run_dynamic) {
     if (run_static)
-      marker_model = identify_detail::modal_model(basis, theta[1], B, gravity, T, inputs, markers.t, options.modes);
-    run_stage(*marker_model, {true, false, true, true, true}, "dynamic");
+      marker_model = identify_detail::modal_model(basis, B, gravity, T, inputs, markers.t, options.modes);
+    run_stage(*marker_model, {true, true, true, true, true}, "dynamic");
   }
 
   // Final values, errors per frame, held-out frames.

@@ -54,9 +54,8 @@ std::unique_ptr<MarkerModel> quasi_static_model(const MaterialBasis& basis,
 ///   rho z'' + (alpha rho + beta E lambda_i) z' + E lambda_i z = Phi_1^T u,
 /// (Rayleigh damping keeps the modes decoupled, so this is the full-order PMI restricted to them,
 /// MATH.md §2), plus the static response of the other modes (K_1^-1 - Phi_1 Lambda^-1 Phi_1^T) u / E.
-/// Starts at the static equilibrium of the first sample. nu is fixed at `nu`.
-std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, double nu,
-                                         const SparseMatrix& B, const Eigen::Vector3d& gravity,
+/// Starts at the static equilibrium of the first sample. The modes are found once per value of nu.
+std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, const SparseMatrix& B, const Eigen::Vector3d& gravity,
                                          const SparseMatrix& T, const InputSamples& inputs,
                                          const std::vector<double>& frame_t, int modes);
 

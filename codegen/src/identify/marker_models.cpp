@@ -104,45 +104,32 @@ class QuasiStatic final : public MarkerModel {
 
 class Modal final : public MarkerModel {
  public:
-  Modal(const MaterialBasis& basis, double nu, const Eigen::MatrixXd& loads, const SparseMatrix& T,
-        const InputSamples& inputs, const std::vector<double>& frame_t, int modes)
-      : dt_(inputs.dt) {
-    const SparseMatrix K1 = basis.K(1.0, nu);
-    ModeSolver solver(K1, basis.M_1);
-    const Modes& m = solver.grow(std::min<int>(modes, static_cast<int>(K1.rows()) - 1));
-    const int k = std::min<int>(modes, static_cast<int>(m.eigenvalues.size()));
-    lambda_ = m.eigenvalues.head(k);
-    const Eigen::MatrixXd Phi = m.shapes.leftCols(k);
-    const Eigen::Index q = inputs.u.rows();
-    const Eigen::MatrixXd L = Phi.transpose() * loads;  // k x (q + 1)
-    Tm_ = T * Phi;
-    const Eigen::MatrixXd S = T * solver.solve(loads) - Tm_ * lambda_.cwiseInverse().asDiagonal() * L;
-    Lu_ = L.leftCols(q) * inputs.u;
-    Lg_ = L.col(q);
+  Modal(const MaterialBasis& basis, Eigen::MatrixXd loads, const SparseMatrix& T, const InputSamples& inputs,
+        const std::vector<double>& frame_t, int modes)
+      : basis_(basis), loads_(std::move(loads)), T_(T), U_(inputs.u), dt_(inputs.dt), modes_(modes) {
     const Eigen::Index n = inputs.u.cols();
-    frame_k_.resize(frame_t.size());
-    frame_w_.resize(frame_t.size());
-    Eigen::MatrixXd Uf(q, static_cast<Eigen::Index>(frame_t.size()));
+    Uf_.resize(inputs.u.rows(), static_cast<Eigen::Index>(frame_t.size()));
     for (std::size_t f = 0; f < frame_t.size(); ++f) {
-      std::tie(frame_k_[f], frame_w_[f]) = locate(frame_t[f], inputs.t0, inputs.dt, n);
-      Uf.col(static_cast<Eigen::Index>(f)) = inputs.at(frame_t[f]);
+      const auto [k, w] = locate(frame_t[f], inputs.t0, inputs.dt, n);
+      frame_k_.push_back(k);
+      frame_w_.push_back(w);
+      Uf_.col(static_cast<Eigen::Index>(f)) = inputs.at(frame_t[f]);
     }
-    Su_ = S.leftCols(q) * Uf;
-    Sg_ = S.col(q);
   }
 
   void predict(const Theta& theta, Eigen::MatrixXd& D) override {
+    const ModalBasis& b = basis_at(theta[1]);
     const double E = std::exp(theta[0]), rho = std::exp(theta[2]), alpha = theta[3], beta = theta[4];
-    const Eigen::Index k = lambda_.size(), n = Lu_.cols();
+    const Eigen::Index k = b.lambda.size(), n = b.Lu.cols();
     Z_.resize(k, n);
     for (Eigen::Index i = 0; i < k; ++i) {
       // PMI (MATH.md §2) of  rho z'' + c z' + s z = l:  M1 v+ = l - M2 v - s z,  z+ = z + T/2 (v + v+).
-      const double s = E * lambda_[i], c = alpha * rho + beta * s;
+      const double s = E * b.lambda[i], c = alpha * rho + beta * s;
       const double M1 = rho / dt_ + c / 2 + s * dt_ / 4, M2 = -rho / dt_ + c / 2 + s * dt_ / 4;
-      double z = (Lu_(i, 0) + rho * Lg_[i]) / s, v = 0.0;  // static equilibrium of the first sample
+      double z = (b.Lu(i, 0) + rho * b.Lg[i]) / s, v = 0.0;  // static equilibrium of the first sample
       for (Eigen::Index j = 0; j < n; ++j) {
         Z_(i, j) = z;
-        const double l = Lu_(i, j) + rho * Lg_[i];
+        const double l = b.Lu(i, j) + rho * b.Lg[i];
         const double v_next = (l - M2 * v - s * z) / M1;
         z += dt_ / 2 * (v + v_next);
         v = v_next;
@@ -155,17 +142,58 @@ class Modal final : public MarkerModel {
       const double w = frame_w_[static_cast<std::size_t>(f)];
       Zf_.col(f) = (1.0 - w) * Z_.col(j) + w * Z_.col(std::min(j + 1, n - 1));
     }
-    D.noalias() = Tm_ * Zf_;
-    D += Su_ / E;
-    D.colwise() += (rho / E) * Sg_;
+    D.noalias() = b.Tm * Zf_;
+    D += b.Su / E;
+    D.colwise() += (rho / E) * b.Sg;
   }
 
  private:
+  /// What the run needs of the modes of (K_1(nu), M_1): eigenvalues, marker rows T Phi, modal loads
+  /// of the inputs and of gravity, and the other modes' static response at the frames.
+  struct ModalBasis {
+    double nu;
+    Eigen::VectorXd lambda, Lg, Sg;
+    Eigen::MatrixXd Tm, Lu, Su;
+  };
+
+  const ModalBasis& basis_at(double nu) {
+    for (const ModalBasis& b : cache_)
+      if (b.nu == nu) return b;
+    const SparseMatrix K1 = basis_.K(1.0, nu);
+    ModeSolver solver(K1, basis_.M_1);
+    const int n = static_cast<int>(K1.rows());
+    // Never split a group of (nearly) equal eigenvalues, a symmetric body's pair of bending modes:
+    // which half would be kept is arbitrary, the pair's plane is not.
+    const Modes& m = solver.grow(std::min(modes_ + 4, n - 1));
+    Eigen::Index k = std::min<Eigen::Index>(modes_, m.eigenvalues.size());
+    while (k < m.eigenvalues.size() && m.eigenvalues[k] < 1.01 * m.eigenvalues[k - 1]) ++k;
+    ModalBasis b;
+    b.nu = nu;
+    b.lambda = m.eigenvalues.head(k);
+    const Eigen::MatrixXd Phi = m.shapes.leftCols(k);
+    const Eigen::Index q = U_.rows();
+    const Eigen::MatrixXd L = Phi.transpose() * loads_;  // k x (q + 1)
+    b.Tm = T_ * Phi;
+    const Eigen::MatrixXd S = T_ * solver.solve(loads_) - b.Tm * b.lambda.cwiseInverse().asDiagonal() * L;
+    b.Lu = L.leftCols(q) * U_;
+    b.Lg = L.col(q);
+    b.Su = S.leftCols(q) * Uf_;
+    b.Sg = S.col(q);
+    if (cache_.size() == 3) cache_.pop_front();
+    cache_.push_back(std::move(b));
+    return cache_.back();
+  }
+
+  const MaterialBasis& basis_;
+  Eigen::MatrixXd loads_;  // n x (q + 1): [B, G_1 g]
+  const SparseMatrix& T_;
+  Eigen::MatrixXd U_, Uf_;  // inputs at the samples and at the frames
   double dt_;
-  Eigen::VectorXd lambda_, Lg_, Sg_;
-  Eigen::MatrixXd Tm_, Lu_, Su_, Z_, Zf_;
+  int modes_;
   std::vector<Eigen::Index> frame_k_;
   std::vector<double> frame_w_;
+  std::deque<ModalBasis> cache_;
+  Eigen::MatrixXd Z_, Zf_;
 };
 
 Eigen::MatrixXd load_columns(const SparseMatrix& B, const MaterialBasis& basis, const Eigen::Vector3d& gravity) {
@@ -234,10 +262,10 @@ std::unique_ptr<MarkerModel> quasi_static_model(const MaterialBasis& basis, cons
   return std::make_unique<QuasiStatic>(basis, load_columns(B, basis, gravity), T, std::move(U));
 }
 
-std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, double nu, const SparseMatrix& B,
-                                         const Eigen::Vector3d& gravity, const SparseMatrix& T,
-                                         const InputSamples& inputs, const std::vector<double>& frame_t, int modes) {
-  return std::make_unique<Modal>(basis, nu, load_columns(B, basis, gravity), T, inputs, frame_t, modes);
+std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, const SparseMatrix& B, const Eigen::Vector3d& gravity,
+                                         const SparseMatrix& T, const InputSamples& inputs,
+                                         const std::vector<double>& frame_t, int modes) {
+  return std::make_unique<Modal>(basis, load_columns(B, basis, gravity), T, inputs, frame_t, modes);
 }
 
 }  // namespace proprio::codegen::identify_detail

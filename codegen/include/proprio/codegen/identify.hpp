@@ -70,7 +70,7 @@ struct IdentifiedParameter {
   double relative_std = 0.0;
   bool identifiable = false;
   bool fixed = false;        ///< held by the caller (--fix)
-  std::string stage;         ///< "static", "dynamic" or "" (not estimated)
+  std::string stage;         ///< the stage that estimated it or found it not identifiable; "" if none tried
 };
 
 /// One natural mode of the identified model: omega_i = sqrt(E lambda_i / rho), and its Rayleigh
