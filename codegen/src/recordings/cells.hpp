@@ -3,6 +3,7 @@
 // recording shares, so that the CSV and TRC readers accept and refuse alike.
 #include <Eigen/Core>
 #include <filesystem>
+#include <iosfwd>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,6 +28,29 @@ std::string cell_location(const std::string& source, int line, int column, const
 /// line, `column` (1-based) and `name` its time column's.
 void check_times(const std::vector<double>& t, const std::vector<int>& lines, const std::string& source, int column,
                  const std::string& name);
+
+/// The rows of a numeric CSV text one at a time, with the cell rules of CsvTable
+/// (recordings.hpp): parse_csv_table() reads a whole file through it, SensorLogReader a stream as
+/// it arrives. Throws RecordingError naming the line and column of the first problem.
+class CsvReader {
+ public:
+  /// Reads and checks the header row (no header, a repeated or empty column name).
+  CsvReader(std::istream& in, std::string source);
+  /// The next non-blank row's numbers, one per column (NaN: missing); false at the end of the text.
+  bool next(std::vector<double>& row);
+  const std::vector<std::string>& columns() const { return columns_; }
+  const std::string& source() const { return source_; }
+  int line() const { return line_; }  ///< the last row's line (1-based)
+
+ private:
+  bool next_line();
+  std::string where(std::size_t column) const;
+
+  std::istream& in_;
+  std::string source_, text_;
+  std::vector<std::string> columns_;
+  int line_ = 0;
+};
 
 /// Write `text` to `file`; RecordingError when it cannot be written.
 void write_text(const std::filesystem::path& file, const std::string& text);

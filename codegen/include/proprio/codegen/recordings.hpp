@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -67,6 +68,39 @@ std::vector<std::string> sensor_log_columns(const RobotSpec& robot);
 SensorLog sensor_log_from_table(const CsvTable& table, const RobotSpec& robot);
 /// sensor_log_from_table() of read_csv_table(file).
 SensorLog read_sensor_log(const std::filesystem::path& file, const RobotSpec& robot);
+
+/// One sample of a sensor log, read as it arrives (SensorLogReader).
+struct SensorSample {
+  double t = 0.0;
+  Eigen::VectorXd accel, gyro;  ///< 3 imus each: IMU i's x, y, z at 3i..3i+2 (NaN: missing)
+  Eigen::VectorXd pressure;     ///< chambers
+  int line = 0;                 ///< the sample's line in the text (1-based)
+};
+
+/// A sensor log read one row at a time, for a robot streaming its samples (`proprio estimate --log
+/// -`): the header is checked on construction as sensor_log_from_table() checks it, each row as it
+/// is read, with the same cell rules and the same messages (times must increase strictly).
+class SensorLogReader {
+ public:
+  /// Reads the header row from `in`; `source` names the text in messages. Throws RecordingError.
+  SensorLogReader(std::istream& in, const std::string& source, const RobotSpec& robot);
+  ~SensorLogReader();
+  SensorLogReader(const SensorLogReader&) = delete;
+  SensorLogReader& operator=(const SensorLogReader&) = delete;
+  /// The next sample; false at the end of the text. Throws RecordingError on a bad row.
+  bool next(SensorSample& sample);
+  const std::vector<std::string>& imus() const { return imus_; }
+  const std::vector<std::string>& chambers() const { return chambers_; }
+
+ private:
+  struct Rows;
+  std::unique_ptr<Rows> rows_;
+  std::vector<std::string> imus_, chambers_;
+  std::vector<int> index_;  ///< per column of sensor_log_columns(), its column in the text
+  std::vector<double> row_;
+  double last_t_ = 0.0;
+  int last_line_ = 0;
+};
 
 /// Write `log` as CSV with the columns of sensor_log_columns() (numbers exact to the bit, NaN as an
 /// empty cell), so that read_sensor_log() gives it back. Throws RecordingError when the file
