@@ -22,6 +22,7 @@ void add_export_command(CLI::App& app);
 void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
+void add_estimate_command(CLI::App& app);
 
 enum class Bound { inclusive, exclusive };
 /// CLI11 check of a floating-point option: a finite number >= `min` (Bound::inclusive) or > `min`

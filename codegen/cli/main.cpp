@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   proprio::cli::add_reduce_command(app);
   proprio::cli::add_place_command(app);
   proprio::cli::add_generate_command(app);
+  proprio::cli::add_estimate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

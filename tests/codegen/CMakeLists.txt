@@ -7,5 +7,6 @@ foreach(src IN LISTS PROPRIO_CODEGEN_TESTS)
   target_include_directories(codegen_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(codegen_${name} PRIVATE
     PROPRIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    PROPRIO_GENERATED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/generated/data"
     PROPRIO_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 endforeach()
