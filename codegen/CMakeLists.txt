@@ -4,7 +4,7 @@
 # placement, IMU synthesis), simulate (full-order PMI, inputs, runs), emit (generated headers),
 # io (Matrix Market, VTU, number text, progress line), linalg (the dense decompositions behind
 # plain functions, instantiated once), recordings (sensor logs, markers,
-# force logs, marker registration). A
+# force logs, marker registration), replay (a sensor log through the run-time-sized estimator). A
 # module's public headers are in include/proprio/codegen/ (their names as before), its private
 # headers next to its sources; a private header of another module is included by its folder
 # ("io/number_text.hpp"). Sources are picked up by glob (src/*/*.cpp): no central list to edit.

@@ -5,6 +5,7 @@ if(TARGET proprio_cli)
   target_compile_definitions(cli_test PRIVATE
     PROPRIO_CLI="$<TARGET_FILE:proprio_cli>"
     PROPRIO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/codegen/data"
+    PROPRIO_GENERATED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/generated/data"
     PROPRIO_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   add_dependencies(cli_test proprio_cli)
 

@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -166,6 +168,34 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"probe outside", kCoarseBar, "static", "--force tip=1,0,0 --probe 1,1,1", "outside"},
         BadInput{"malformed force", kCoarseBar, "static", "--force tip=1,0 --probe 0.005,0.005,0.1", "--force"}));
 
+// `proprio estimate --log -` (docs/replay.md) on the tiny cantilever of tests/generated: a robot
+// piping its samples gets one line per line, the header for the header.
+TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
+  const fs::path log = scratch() / "stream.csv";
+  std::ofstream(log) << "t,a.ax,a.ay,a.az,a.gx,a.gy,a.gz,b.ax,b.ay,b.az,b.gx,b.gy,b.gz\n"
+                        "0,0,0,9.81,0,0,0,0,0,9.81,0,0,0\n"
+                        "0.001,0,0,9.81,0.01,0,0,,,,,,\n"
+                        "0.002,0,0,9.81,0.01,0,0,0,0,9.81,0,0,0\n";
+  const std::string robot = std::string(PROPRIO_GENERATED_DATA_DIR) + "/tiny.yaml";
+  const Result r = run("estimate " + robot + " --log - --case tip < " + log.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::istringstream lines(r.out);
+  std::vector<std::string> got;
+  for (std::string l; std::getline(lines, l);) got.push_back(l);
+  ASSERT_EQ(got.size(), 4u) << r.out;
+  EXPECT_EQ(got[0], "t,case,fx,fy,fz,xi0,xi1,xi2,xi3,xi4,xi5,nis,status");
+  EXPECT_EQ(got[2].substr(got[2].rfind(',') + 1), "masked");  // IMU b's empty cells
+  const Result moving = run("estimate " + robot + " --log - --moving < " + log.string());
+  EXPECT_EQ(moving.exit_code, 1);
+  EXPECT_NE(moving.out.find("--moving: the moving-contact estimator"), std::string::npos) << moving.out;
+  const Result strategy = run("estimate " + robot + " --log - --case tip --strategy Kalman < " + log.string());
+  EXPECT_EQ(strategy.exit_code, 1);
+  EXPECT_NE(strategy.out.find("--strategy: `Kalman` is not a replay strategy"), std::string::npos) << strategy.out;
+  const Result markers = run("estimate " + robot + " --log - --case tip --markers m.trc --marker-sites s.txt < " + log.string());
+  EXPECT_EQ(markers.exit_code, 1);
+  EXPECT_NE(markers.out.find("--log -: --markers"), std::string::npos) << markers.out;
+}
+
 TEST(Cli, MissingRobotFileIsAClearError) {
   const Result r = run("mesh /nonexistent/robot.yaml");
   EXPECT_EQ(r.exit_code, 1) << r.out;
@@ -175,7 +205,7 @@ TEST(Cli, MissingRobotFileIsAClearError) {
 TEST(Cli, HelpListsTheSubcommands) {
   const Result r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* sub : {"mesh", "static", "modes", "simulate", "export"})
+  for (const char* sub : {"mesh", "static", "modes", "simulate", "export", "estimate"})
     EXPECT_NE(r.out.find(sub), std::string::npos) << sub;
 }
 
