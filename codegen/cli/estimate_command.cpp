@@ -1,5 +1,5 @@
 // proprio estimate ROBOT.yaml --log FILE|- [--case NAME | --moving] [--strategy S] [--markers FILE --marker-sites FILE]
-//                  [--force-log FILE] [--out DIR] [--vtu-frames N] [--json]
+//                  [--force-log FILE] [--rest FILE] [--out DIR] [--vtu-frames N] [--json]
 // Replay (docs/replay.md): a recorded sensor log through the online raw-IMU helper and the
 // run-time-sized estimator of one contact case, built from the same reduction as `proprio
 // generate`'s types (replay.hpp); with markers and a force log, the estimates checked against them.
@@ -28,6 +28,7 @@ void add_estimate_command(CLI::App& app) {
   cmd->add_option("--markers", req->markers, "motion-capture markers (TRC or CSV) to check the shape against");
   cmd->add_option("--marker-sites", req->marker_sites, "the markers' sites on the body (marker-sites file)");
   cmd->add_option("--force-log", req->force_log, "force sensor's log (t, fx, fy, fz) on the contact case");
+  cmd->add_option("--rest", req->rest, "a sensor log of the robot at rest: the IMUs' rest orientations, for a log that starts deformed");
   cmd->add_option("--out", *out, "output folder (estimates.csv, report.json, ...); with --log -, report.json only");
   cmd->add_option("--vtu-frames", req->vtu_frames, "about this many estimated shapes in shapes.pvd (0 = none)")
       ->check(CLI::NonNegativeNumber)
@@ -51,7 +52,7 @@ void add_estimate_command(CLI::App& app) {
     show_progress("");
     codegen::ReplaySummary s;
     if (stream) {
-      s = codegen::replay_stream(g, contact_case, req->strategy, std::cin, "<stdin>", std::cout);
+      s = codegen::replay_stream(g, *req, std::cin, "<stdin>", std::cout);
       if (!out->empty()) {
         std::filesystem::create_directories(*out);
         std::ofstream f(std::filesystem::path(*out) / "report.json");

@@ -124,7 +124,7 @@ TEST_F(Replay, StandardInputGivesOneLinePerLineAndTheFileModesRows) {
   pc::replay_to_directory(*generated_, *model_, request(), out);
   std::istringstream in(read_text(dir_ / "sensors.csv"));
   std::ostringstream estimates;
-  const pc::ReplaySummary s = pc::replay_stream(*generated_, "tip", pc::ReplayStrategy::automatic, in, "<stdin>", estimates);
+  const pc::ReplaySummary s = pc::replay_stream(*generated_, request(), in, "<stdin>", estimates);
   EXPECT_EQ(s.samples, 501u);
   EXPECT_EQ(estimates.str(), read_text(out / "estimates.csv"));
 }
@@ -158,6 +158,32 @@ TEST_F(Replay, MissingCellsMaskTheirImuAndNeverReachTheFilter) {
   EXPECT_EQ(rows[101].substr(rows[101].rfind(',') + 1), "masked");
   EXPECT_EQ(rows[201].substr(rows[201].rfind(',') + 1), "predict_only");
   for (const std::string& row : rows) EXPECT_EQ(row.find("nan"), std::string::npos) << row;
+}
+
+TEST_F(Replay, ARestRecordLetsTheLogStartDeformed) {
+  // Noise-free readings: at rest every IMU reads g upward; the log starts with IMU b turned by
+  // 0.01 rad about x. Its first measurement is that rotation relative to rest, theta x p (imu.hpp),
+  // with the rest record; without, the first sample is taken as rest.
+  const std::vector<pc::ImuPlate>& plates = generated_->plates;
+  pc::SensorLog rest;
+  rest.imus = {"a", "b"};
+  rest.t = {0.0};
+  rest.accel = Eigen::Vector3d(0, 0, 9.80665).replicate(2, 1);
+  rest.gyro = Eigen::VectorXd::Zero(6);
+  const Eigen::Vector3d theta(0.01, 0, 0);
+  Eigen::VectorXd accel = rest.accel, gyro = Eigen::VectorXd::Zero(6);
+  accel.segment<3>(3) = Eigen::AngleAxisd(theta.norm(), theta.normalized()).inverse() * Eigen::Vector3d(0, 0, 9.80665);
+  pc::ImuLogFrontEnd with(plates, true), without(plates, true);
+  with.set_rest(rest, "rest.csv");
+  const Eigen::VectorXd y = with.measure(1.0, accel, gyro), y0 = without.measure(1.0, accel, gyro);
+  const proprio::MeasurementLayout layout{2, true};
+  EXPECT_LT((y.segment<3>(layout.displacement_row(1)) - theta.cross(plates[1].p_ij)).norm(), 1e-12 * plates[1].p_ij.norm());
+  EXPECT_LT((y.segment<3>(layout.displacement_row(1) + 3) - theta.cross(plates[1].p_jk)).norm(), 1e-12 * plates[1].p_jk.norm());
+  EXPECT_LT(y.segment<6>(layout.displacement_row(0)).norm(), 1e-15);
+  EXPECT_LT(y0.norm(), 1e-15);
+  rest.accel.col(0).segment<3>(3).setConstant(std::nan(""));
+  EXPECT_EQ(error_message([&] { with.set_rest(rest, "rest.csv"); }),
+            "rest.csv: IMU `b` has no complete sample with a nonzero accelerometer reading, so no rest orientation");
 }
 
 TEST_F(Replay, BadRequestsAreRefusedByName) {
@@ -194,13 +220,13 @@ TEST_F(Replay, BadLogsAreRefusedWithFileLineAndColumn) {
   // the stream stops at its first bad row, after the rows before it
   std::istringstream in(read_text(text));
   std::ostringstream estimates;
-  EXPECT_NE(error_message([&] { pc::replay_stream(*generated_, "tip", pc::ReplayStrategy::automatic, in, "<stdin>", estimates); })
+  EXPECT_NE(error_message([&] { pc::replay_stream(*generated_, request(), in, "<stdin>", estimates); })
                 .find("<stdin>: line 4, column 2 (`a.ax`)"),
             std::string::npos);
   EXPECT_EQ(lines_of(estimates.str()).size(), 3u);
   std::istringstream backwards("t,a.ax,a.ay,a.az,a.gx,a.gy,a.gz,b.ax,b.ay,b.az,b.gx,b.gy,b.gz\n0.002,0,0,9.8,0,0,0,0,0,9.8,0,0,0\n"
                                "0.001,0,0,9.8,0,0,0,0,0,9.8,0,0,0\n");
-  EXPECT_EQ(error_message([&] { pc::replay_stream(*generated_, "tip", pc::ReplayStrategy::automatic, backwards, "<stdin>", estimates); }),
+  EXPECT_EQ(error_message([&] { pc::replay_stream(*generated_, request(), backwards, "<stdin>", estimates); }),
             "<stdin>: line 3, column 1 (`t`): time 0.001 s is not after 0.002 s on line 2 (times must increase strictly)");
 }
 

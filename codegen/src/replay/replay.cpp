@@ -32,6 +32,24 @@ ImuLogFrontEnd::ImuLogFrontEnd(const std::vector<ImuPlate>& plates, bool rates, 
   for (const ImuPlate& p : plates) plates_.push_back(proprio::ImuPlate{p.p_ij, p.p_jk});
 }
 
+void ImuLogFrontEnd::set_rest(const SensorLog& rest, const std::string& source) {
+  if (rest.accel.rows() != 3 * imus()) throw Error("replay: the rest record has another number of IMUs");
+  rest_.clear();
+  for (int i = 0; i < imus(); ++i) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (Eigen::Index k = 0; k < rest.accel.cols(); ++k) {
+      const Eigen::Vector3d a = rest.accel.col(k).segment<3>(3 * i), g = rest.gyro.col(k).segment<3>(3 * i);
+      if (a.allFinite() && g.allFinite()) sum += a, ++count;
+    }
+    ImuAttitudeFilter f;
+    if (count == 0 || f.init_from_accel(sum / count, 0.0, filter_) != Status::ok)
+      throw RecordingError(source + ": IMU `" + rest.imus[static_cast<std::size_t>(i)] +
+                           "` has no complete sample with a nonzero accelerometer reading, so no rest orientation");
+    rest_.push_back(f.orientation());
+  }
+}
+
 const Eigen::VectorXd& ImuLogFrontEnd::measure(double t, const Eigen::Ref<const Eigen::VectorXd>& accel,
                                                const Eigen::Ref<const Eigen::VectorXd>& gyro) {
   const int m = imus();
@@ -44,11 +62,13 @@ const Eigen::VectorXd& ImuLogFrontEnd::measure(double t, const Eigen::Ref<const 
     out.valid = false;
     if (!s.accel.allFinite() || !s.gyro.allFinite()) continue;  // missing: masked, the filter waits
     if (std::isnan(last_t_[ui])) {
-      // the IMU's first complete sample: the robot at rest, its tilt from the accelerometer
-      ImuAttitudeFilter rest;
-      if (rest.init_from_accel(s.accel, 0.0, filter_) != Status::ok) continue;  // zero specific force
-      if (trackers_[ui].init(plates_[ui], rest.orientation(), filter_) != Status::ok)
-        throw Error("replay: IMU " + std::to_string(i) + " has an invalid plate");
+      // the IMU's first complete sample: its tilt from the accelerometer, which is the rest
+      // orientation too unless a rest record gave that
+      ImuAttitudeFilter now;
+      if (now.init_from_accel(s.accel, 0.0, filter_) != Status::ok) continue;  // zero specific force
+      const Status st = rest_.empty() ? trackers_[ui].init(plates_[ui], now.orientation(), filter_)
+                                      : trackers_[ui].init(plates_[ui], rest_[ui], now.orientation(), filter_);
+      if (st != Status::ok) throw Error("replay: IMU " + std::to_string(i) + " has an invalid plate");
       trackers_[ui].measurement(s.gyro, out);
     } else if (trackers_[ui].update(s, t - last_t_[ui], out) != Status::ok) {
       out.valid = false;
@@ -164,6 +184,8 @@ const ReplayStep& CaseReplay::step(double t, const Eigen::Ref<const Eigen::Vecto
   return s.last;
 }
 
+void CaseReplay::set_rest(const SensorLog& rest, const std::string& source) { impl_->front.set_rest(rest, source); }
+
 Eigen::VectorXd CaseReplay::xi() const { return impl_->visit([](auto& e) { return Eigen::VectorXd(e.xi()); }); }
 int CaseReplay::r() const { return static_cast<int>(impl_->U1.cols()); }
 const Eigen::MatrixXd& CaseReplay::U1() const { return impl_->U1; }
@@ -274,6 +296,7 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
   std::optional<ForceLog> force_log;
   if (!request.force_log.empty()) force_log = read_force_log(request.force_log);
   CaseReplay replay(robot, name, request.strategy);
+  if (!request.rest.empty()) replay.set_rest(read_sensor_log(request.rest, robot.robot), request.rest.string());
   std::optional<Registration> registration;
   SparseMatrix Tm;
   std::vector<MarkerSite> record_sites;  // the sites in the record's marker order
@@ -378,9 +401,11 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
   return out;
 }
 
-ReplaySummary replay_stream(const GeneratedRobot& robot, const std::string& contact_case, ReplayStrategy strategy,
-                            std::istream& in, const std::string& source, std::ostream& out) {
-  CaseReplay replay(robot, contact_case, strategy);
+ReplaySummary replay_stream(const GeneratedRobot& robot, const ReplayRequest& request, std::istream& in,
+                            const std::string& source, std::ostream& out) {
+  const std::string contact_case = replay_case(robot.robot, request);
+  CaseReplay replay(robot, contact_case, request.strategy);
+  if (!request.rest.empty()) replay.set_rest(read_sensor_log(request.rest, robot.robot), request.rest.string());
   SensorLogReader reader(in, source, robot.robot);
   out << estimates_header(replay) << std::endl;  // std::endl: a robot's pipe reads each line as it comes
   StepStats stats;

@@ -25,7 +25,8 @@ namespace proprio::codegen {
 /// A sensor log's raw IMU samples to the measurement vector y and IMU mask of MATH.md (3.12), one
 /// proprio::ImuPlateTracker per IMU. Each IMU's rest orientation is the tilt of its first complete
 /// sample's accelerometer, heading 0 (unobservable; the convention of the synthesized mounting):
-/// the log must start with the robot at rest. An IMU with any missing (NaN) channel in a sample is
+/// the log must start with the robot at rest, unless set_rest() gives the rest orientations from a
+/// record at rest. An IMU with any missing (NaN) channel in a sample is
 /// masked for that sample, never fed to the filter as a number; its attitude filter then integrates
 /// over the time since its last complete sample. Before its first complete sample it is masked.
 class ImuLogFrontEnd {
@@ -38,11 +39,19 @@ class ImuLogFrontEnd {
                                  const Eigen::Ref<const Eigen::VectorXd>& gyro);
   ImuMask mask() const { return mask_; }
   int imus() const { return static_cast<int>(trackers_.size()); }
+  /// The rest orientations from `rest`, a sensor log of the robot at rest (`--rest FILE`): each
+  /// IMU's tilt from its mean accelerometer reading over its complete samples, heading 0. The
+  /// replayed log may then start deformed: each attitude filter starts at the tilt of its IMU's
+  /// first complete sample, and the measurements stay relative to rest (ImuPlateTracker's
+  /// two-orientation init). Before the first sample only; throws RecordingError naming an IMU
+  /// without a complete sample in `rest`.
+  void set_rest(const SensorLog& rest, const std::string& source);
 
  private:
   std::vector<proprio::ImuPlate> plates_;
   std::vector<ImuPlateTracker> trackers_;
   std::vector<double> last_t_;  ///< per IMU, the time of its last complete sample (NaN: none yet)
+  std::vector<Eigen::Quaterniond> rest_;  ///< set_rest()'s, empty without
   std::vector<ImuMeasurement> measurements_;
   ImuFilterOptions filter_;
   MeasurementLayout layout_;
@@ -91,6 +100,8 @@ class CaseReplay {
   /// the chamber's last pressure (0 before any), since the model needs every input.
   const ReplayStep& step(double t, const Eigen::Ref<const Eigen::VectorXd>& accel, const Eigen::Ref<const Eigen::VectorXd>& gyro,
                          const Eigen::Ref<const Eigen::VectorXd>& pressure);
+  /// ImuLogFrontEnd::set_rest(), before the first step.
+  void set_rest(const SensorLog& rest, const std::string& source);
   /// The reduced state xi (r) after the last step.
   Eigen::VectorXd xi() const;
   const std::string& case_name() const { return name_; }
@@ -115,6 +126,7 @@ struct ReplayRequest {
   bool moving = false;       ///< the moving contact: refused (its estimator has compile-time sizes only)
   std::filesystem::path markers, marker_sites;  ///< both or neither
   std::filesystem::path force_log;
+  std::filesystem::path rest;  ///< a sensor log at rest, for a log that starts deformed (ImuLogFrontEnd::set_rest())
   long vtu_frames = 50;      ///< about this many shapes in the VTU series (0: none)
 };
 
@@ -157,8 +169,9 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
 
 /// `--log -`: the sensor log read from `in` one row at a time (SensorLogReader), one line of
 /// estimates.csv written to `out` and flushed per line read (the header for the header).
-ReplaySummary replay_stream(const GeneratedRobot& robot, const std::string& contact_case, ReplayStrategy strategy,
-                            std::istream& in, const std::string& source, std::ostream& out);
+/// `request`'s case, strategy and rest record are used (its log, markers and force log are not).
+ReplaySummary replay_stream(const GeneratedRobot& robot, const ReplayRequest& request, std::istream& in,
+                            const std::string& source, std::ostream& out);
 
 /// report.json's text.
 std::string replay_report_json(const ReplaySummary& summary, int indent = 2);
