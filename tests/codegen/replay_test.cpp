@@ -117,19 +117,15 @@ TEST_F(Replay, SimulateThenEstimateWritesTheEstimatesAndComparesWithMarkersAndFo
   const pc::MarkerRecord estimated = pc::read_markers(out / "markers_estimated.trc");
   EXPECT_EQ(estimated.markers, (std::vector<std::string>{"tip", "top", "mid", "low"}));
   EXPECT_TRUE(std::filesystem::exists(out / "shapes" / "step_000000.vtu"));
-}
-
-TEST_F(Replay, StandardInputGivesOneLinePerLineAndTheFileModesRows) {
-  const auto out = dir_ / "file_mode";
-  pc::replay_to_directory(*generated_, *model_, request(), out);
+  // the same log from standard input: one line per line, the file's rows
   std::istringstream in(read_text(dir_ / "sensors.csv"));
   std::ostringstream estimates;
-  const pc::ReplaySummary s = pc::replay_stream(*generated_, request(), in, "<stdin>", estimates);
-  EXPECT_EQ(s.samples, 501u);
+  const pc::ReplaySummary streamed = pc::replay_stream(*generated_, request(), in, "<stdin>", estimates);
+  EXPECT_EQ(streamed.samples, 501u);
   EXPECT_EQ(estimates.str(), read_text(out / "estimates.csv"));
 }
 
-TEST_F(Replay, MissingCellsMaskTheirImuAndNeverReachTheFilter) {
+TEST_F(Replay, MissingCellsMaskTheirImuAndARestRecordLetsTheLogStartDeformed) {
   // sample 100: IMU a's gyro z missing; sample 200: both IMUs missing
   const auto log = edited_log("masked.csv", [](std::vector<std::string>& l) {
     auto cells = [](const std::string& line) {
@@ -158,9 +154,7 @@ TEST_F(Replay, MissingCellsMaskTheirImuAndNeverReachTheFilter) {
   EXPECT_EQ(rows[101].substr(rows[101].rfind(',') + 1), "masked");
   EXPECT_EQ(rows[201].substr(rows[201].rfind(',') + 1), "predict_only");
   for (const std::string& row : rows) EXPECT_EQ(row.find("nan"), std::string::npos) << row;
-}
 
-TEST_F(Replay, ARestRecordLetsTheLogStartDeformed) {
   // Noise-free readings: at rest every IMU reads g upward; the log starts with IMU b turned by
   // 0.01 rad about x. Its first measurement is that rotation relative to rest, theta x p (imu.hpp),
   // with the rest record; without, the first sample is taken as rest.
@@ -184,21 +178,6 @@ TEST_F(Replay, ARestRecordLetsTheLogStartDeformed) {
   rest.accel.col(0).segment<3>(3).setConstant(std::nan(""));
   EXPECT_EQ(error_message([&] { with.set_rest(rest, "rest.csv"); }),
             "rest.csv: IMU `b` has no complete sample with a nonzero accelerometer reading, so no rest orientation");
-}
-
-TEST_F(Replay, BadRequestsAreRefusedByName) {
-  EXPECT_EQ(error_message([&] { pc::replay_case(*robot_, request("side")); }),
-            "--case: `side` is not a contact case of robot `tiny` (mid, tip)");
-  EXPECT_EQ(error_message([&] { pc::replay_case(*robot_, request("")); }),
-            "robot `tiny` has 2 contact cases: choose one with --case NAME (mid, tip)");
-  pc::ReplayRequest moving = request();
-  moving.moving = true;
-  EXPECT_NE(error_message([&] { pc::replay_case(*robot_, moving); }).find("--moving: the moving-contact estimator"), std::string::npos);
-  pc::ReplayRequest half = request();
-  half.markers = dir_ / "markers.trc";
-  EXPECT_EQ(error_message([&] { pc::replay_to_directory(*generated_, *model_, half, dir_ / "x"); }),
-            "--markers needs --marker-sites FILE");
-  EXPECT_FALSE(std::filesystem::exists(dir_ / "x"));
 }
 
 TEST_F(Replay, BadLogsAreRefusedWithFileLineAndColumn) {
@@ -228,6 +207,26 @@ TEST_F(Replay, BadLogsAreRefusedWithFileLineAndColumn) {
                                "0.001,0,0,9.8,0,0,0,0,0,9.8,0,0,0\n");
   EXPECT_EQ(error_message([&] { pc::replay_stream(*generated_, request(), backwards, "<stdin>", estimates); }),
             "<stdin>: line 3, column 1 (`t`): time 0.001 s is not after 0.002 s on line 2 (times must increase strictly)");
+}
+
+TEST(ReplayRequest, BadRequestsAreRefusedByNameBeforeAnyWork) {
+  const pc::RobotSpec robot = pc::load_robot(std::filesystem::path(PROPRIO_GENERATED_DATA_DIR) / "tiny.yaml");
+  auto request = [](const std::string& contact_case) {
+    pc::ReplayRequest r;
+    r.contact_case = contact_case;
+    return r;
+  };
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("side")); }),
+            "--case: `side` is not a contact case of robot `tiny` (mid, tip)");
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("")); }),
+            "robot `tiny` has 2 contact cases: choose one with --case NAME (mid, tip)");
+  pc::ReplayRequest moving = request("tip");
+  moving.moving = true;
+  EXPECT_NE(error_message([&] { pc::replay_case(robot, moving); }).find("--moving: the moving-contact estimator"), std::string::npos);
+  pc::ReplayRequest half = request("tip");
+  half.markers = "markers.trc";
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, half); }), "--markers needs --marker-sites FILE");
+  EXPECT_EQ(pc::replay_case(robot, request("mid")), "mid");
 }
 
 }  // namespace

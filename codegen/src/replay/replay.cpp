@@ -193,6 +193,8 @@ const Eigen::MatrixXd& CaseReplay::U1() const { return impl_->U1; }
 // ---- rows and requests -------------------------------------------------------------------------
 
 std::string replay_case(const RobotSpec& robot, const ReplayRequest& request) {
+  if (request.markers.empty() != request.marker_sites.empty())
+    throw Error(request.markers.empty() ? "--marker-sites needs --markers FILE" : "--markers needs --marker-sites FILE");
   if (request.moving)
     throw Error("--moving: the moving-contact estimator (include/proprio/moving_contact.hpp) has compile-time sizes only; "
                 "replay one contact case with --case NAME, or run MovingContactEstimator<cases> on the generated types "
@@ -281,8 +283,6 @@ double half_median_period(const std::vector<double>& t) {
 
 ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& model, const ReplayRequest& request,
                                   const std::filesystem::path& dir) {
-  if (request.markers.empty() != request.marker_sites.empty())
-    throw Error(request.markers.empty() ? "--marker-sites needs --markers FILE" : "--markers needs --marker-sites FILE");
   // every input is read, and refused, before any work or output
   const std::string name = replay_case(robot.robot, request);
   const SensorLog log = read_sensor_log(request.log, robot.robot);

@@ -149,9 +149,10 @@ struct ReplaySummary {
   std::vector<std::filesystem::path> files;  ///< written
 };
 
-/// The contact case a request runs: `contact_case`, or the robot's only case. Throws Error for
-/// --moving (refused: docs/replay.md), an unknown case (naming the robot's cases) or no case given
-/// for a robot with several.
+/// The contact case a request runs: `contact_case`, or the robot's only case. Checks the request
+/// before any work: throws Error for --markers without --marker-sites (or the reverse), --moving
+/// (refused: docs/replay.md), an unknown case (naming the robot's cases) or no case given for a
+/// robot with several.
 std::string replay_case(const RobotSpec& robot, const ReplayRequest& request);
 
 /// The header of estimates.csv: t, case, fx, fy, fz, xi0 .. xi<r-1>, nis, status.
