@@ -1,11 +1,13 @@
 // Replay of a sensor log through the online estimator of one contact case (replay.hpp,
-// docs/replay.md). The only translation unit that instantiates the run-time-sized estimator.
+// docs/replay.md). The offline library's one translation unit instantiating the run-time-sized
+// estimators (AugmentedKalman, StaticLeastSquares).
 #include "proprio/codegen/replay.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <iostream>
+#include <cstdio>
+#include <istream>
+#include <ostream>
 #include <limits>
 #include <nlohmann/json.hpp>
 

@@ -22,13 +22,14 @@
 
 namespace proprio::codegen {
 
-/// A sensor log's raw IMU samples to the measurement vector y and IMU mask of MATH.md (3.12), one
-/// proprio::ImuPlateTracker per IMU. Each IMU's rest orientation is the tilt of its first complete
-/// sample's accelerometer, heading 0 (unobservable; the convention of the synthesized mounting):
-/// the log must start with the robot at rest, unless set_rest() gives the rest orientations from a
-/// record at rest. An IMU with any missing (NaN) channel in a sample is
-/// masked for that sample, never fed to the filter as a number; its attitude filter then integrates
-/// over the time since its last complete sample. Before its first complete sample it is masked.
+/// A sensor log's raw IMU samples to the measurement vector y of MATH.md (3.12) and the IMU mask,
+/// one proprio::ImuPlateTracker per IMU (the relative measurements of (4.2), imu.hpp). Each IMU's
+/// rest orientation is the tilt of its first complete sample's accelerometer, heading 0
+/// (unobservable; the convention of the synthesized mounting): the log must start with the robot
+/// at rest, unless set_rest() gives the rest orientations from a record at rest. An IMU with any
+/// missing (NaN) channel in a sample is masked for that sample, never fed to the filter as a
+/// number; its attitude filter then integrates over the time since its last complete sample.
+/// Before its first complete sample it is masked.
 class ImuLogFrontEnd {
  public:
   /// `plates`: the generated robot's IMU plates (GeneratedRobot::plates), in the log's IMU order.
