@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   proprio::cli::add_place_command(app);
   proprio::cli::add_generate_command(app);
   proprio::cli::add_identify_command(app);
+  proprio::cli::add_estimate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
