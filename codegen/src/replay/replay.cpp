@@ -154,6 +154,8 @@ CaseReplay::CaseReplay(const GeneratedRobot& robot, const std::string& contact_c
   if (strategy == ReplayStrategy::StaticLeastSquares && chambers)
     throw Error("--strategy StaticLeastSquares: case `" + contact_case + "` has pressure chambers, which it cannot take (MATH.md §5); "
                 "use AugmentedKalman");
+  // World up is the opposite of the robot file's gravity (docs/robot-file.md, "gravity").
+  if (robot.robot.gravity) filter.up = -robot.robot.gravity->normalized();
   impl_ = std::make_unique<Impl>(robot, index_, strategy, filter);
   const Status st = impl_->visit([](auto& e) { return e.status(); });
   if (st != Status::ok)

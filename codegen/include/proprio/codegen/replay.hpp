@@ -90,7 +90,8 @@ class CaseReplay {
  public:
   /// Throws Error naming the case and the robot's cases when `contact_case` is not one of them, for
   /// StaticLeastSquares on a case with chambers, and when the estimator refuses the generated
-  /// matrices (its status).
+  /// matrices (its status). The attitude filters' world up is -gravity of the robot file when it
+  /// has the key (filter.up otherwise).
   CaseReplay(const GeneratedRobot& robot, const std::string& contact_case, ReplayStrategy strategy = ReplayStrategy::automatic,
              ImuFilterOptions filter = ImuFilterOptions{});
   ~CaseReplay();
