@@ -1,13 +1,14 @@
 // proprio identify ROBOT.yaml --markers FILE --marker-sites FILE --inputs FILE [--force-log FILE --case NAME]
 // [--stage static|dynamic|both] [--fix NAME=VALUE ...] [--marker-noise M] --out DIR [--json]:
 // the material fitted to motion-capture markers (thesis chapter 5, MATH.md §10; identify.hpp),
-// written as DIR/identified.yaml, DIR/report.json and DIR/residuals.csv (docs/identify.md).
+// written as DIR/identified.yaml, DIR/report.json, DIR/residuals.csv and .png (docs/identify.md).
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 #include "cli.hpp"
 #include "proprio/codegen/identify.hpp"
+#include "proprio/codegen/plot.hpp"
 #include "proprio/codegen/registration.hpp"
 
 namespace proprio::cli {
@@ -88,6 +89,19 @@ void add_identify_command(CLI::App& app) {
       res << r.frame_t[f] << "," << (std::isfinite(r.frame_rms_m[f]) ? std::to_string(r.frame_rms_m[f]) : "") << ","
           << (r.frame_fitted[f] ? 1 : 0) << "\n";
     if (!res) throw codegen::Error((dir / "residuals.csv").string() + ": cannot be written");
+    codegen::Curve fitted{"fitted frames", {}, {}, "points pt 7 ps 0.3"}, held{"held-out frames", {}, {}, "points pt 7 ps 0.3"};
+    for (std::size_t f = 0; f < r.frame_t.size(); ++f) {
+      if (!std::isfinite(r.frame_rms_m[f])) continue;
+      codegen::Curve& c = r.frame_fitted[f] ? fitted : held;
+      c.x.push_back(r.frame_t[f]);
+      c.y.push_back(1e3 * r.frame_rms_m[f]);
+    }
+    try {
+      codegen::plot(dir, "residuals", robot.name + ": marker error of the identified model", "t (s)",
+                    {{"RMS marker error (mm)", {fitted, held}}});
+    } catch (const codegen::Error& e) {
+      std::cerr << "proprio identify: warning: no residual plot: " << e.what() << "\n";  // the results stand
+    }
     if (*json) {
       std::cout << report.dump(2) << "\n";
       return;

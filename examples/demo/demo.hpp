@@ -18,6 +18,7 @@
 
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/imu_synthesis.hpp"
+#include "proprio/codegen/plot.hpp"
 #include "proprio/codegen/progress.hpp"
 #include "proprio/codegen/reduce.hpp"
 #include "proprio/codegen/robot.hpp"
@@ -91,19 +92,10 @@ std::vector<double> component(const std::vector<Eigen::Vector3d>& v, int c, doub
 /// with case_est == case_true, and the mean time from a change to the first correct sample.
 nlohmann::json identification_metrics(const Trace& trace, double grace_s);
 
-/// Figures: writes DIR/<stem>.dat and DIR/<stem>.gp and runs gnuplot (pngcairo) to DIR/<stem>.png.
-/// Returns the PNG's path; throws codegen::Error naming gnuplot if it is missing or fails.
-struct Curve {
-  std::string title;
-  std::vector<double> x, y;
-  std::string style = "lines";  ///< gnuplot "with" clause
-};
-struct Panel {
-  std::string ylabel;
-  std::vector<Curve> curves;
-};
-std::filesystem::path plot(const std::filesystem::path& dir, const std::string& stem, const std::string& title,
-                           const std::string& xlabel, const std::vector<Panel>& panels);
+/// Figures: codegen::plot() (plot.hpp).
+using codegen::Curve;
+using codegen::Panel;
+using codegen::plot;
 
 /// A time series of true and estimated full-field shapes for ParaView: DIR/<stem>.pvd and
 /// DIR/<stem>/step_NNNNNN.vtu, point fields "true_displacement" and "estimated_displacement".
