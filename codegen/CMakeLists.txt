@@ -26,12 +26,18 @@ target_link_libraries(proprio_codegen
 set_target_properties(proprio_codegen PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB PROPRIO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+list(REMOVE_ITEM PROPRIO_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 if(PROPRIO_CLI_SOURCES)
-  add_executable(proprio_cli ${PROPRIO_CLI_SOURCES})
-  set_target_properties(proprio_cli PROPERTIES OUTPUT_NAME proprio RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-  target_link_libraries(proprio_cli PRIVATE proprio_codegen proprio_warnings CLI11::CLI11)
+  # The program is proprio::cli::run() in a library of its own, so that tests call it in-process
+  # (a process start costs more than most of their cases); main.cpp only calls it.
+  add_library(proprio_cli_app STATIC ${PROPRIO_CLI_SOURCES})
+  target_include_directories(proprio_cli_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+  target_link_libraries(proprio_cli_app PUBLIC proprio_codegen CLI11::CLI11 PRIVATE proprio_warnings)
   # CLI11 is header-only and most of each sub-command's compile time (7 of 9 s): the sub-commands
   # compile as two unity translation units, so it is parsed and instantiated twice, not 11 times.
-  set_target_properties(proprio_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  set_target_properties(proprio_cli_app PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  add_executable(proprio_cli ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+  set_target_properties(proprio_cli PROPERTIES OUTPUT_NAME proprio RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  target_link_libraries(proprio_cli PRIVATE proprio_cli_app proprio_warnings)
   install(TARGETS proprio_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <iosfwd>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -23,12 +24,19 @@ void add_reduce_command(CLI::App& app);
 void add_place_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 
+// The one set of rules for numeric options (README.md, "The `proprio` program"): every floating-point option
+// is checked by finite_number() and every integer option by whole_number(); CLI11's own
+// PositiveNumber / Range are not used (they let NaN through, print ranges of 309 digits, and
+// CLI11 reads "-1" for an unsigned option as 2^64 - 1).
 enum class Bound { inclusive, exclusive };
 /// CLI11 check of a floating-point option: a finite number >= `min` (Bound::inclusive) or > `min`
-/// (Bound::exclusive). NaN and infinities are refused, which CLI11's own range checks let through;
-/// the message (CLI11 puts the option's name first) says what is allowed.
-CLI::Validator finite_number(double min, Bound bound);
+/// (Bound::exclusive), and <= `max`. NaN and infinities are refused; the message (CLI11 puts the
+/// option's name first) says what is allowed.
+CLI::Validator finite_number(double min, Bound bound, double max = std::numeric_limits<double>::infinity());
+/// CLI11 check of an integer option: a whole number in [min, max] in decimal digits (no fraction,
+/// no exponent); a value beyond 64 bits is refused, not wrapped.
+CLI::Validator whole_number(long long min, long long max = std::numeric_limits<long long>::max());
 
-// load_model, parse_vec3, split_assignment, to_json, show_progress: cli_common.hpp.
+// load_model, read_number, parse_vec3, split_assignment, to_json, show_progress: cli_common.hpp.
 
 }  // namespace proprio::cli

@@ -12,7 +12,7 @@ void add_modes_command(CLI::App& app) {
   auto count = std::make_shared<int>(6);
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
-  cmd->add_option("--count", *count, "number of modes")->check(CLI::PositiveNumber);
+  cmd->add_option("--count", *count, "number of modes")->check(whole_number(1));
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     const codegen::FemModel model = load_model(*robot_file);

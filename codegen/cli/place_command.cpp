@@ -52,9 +52,9 @@ void add_place_command(CLI::App& app) {
   auto cases = std::make_shared<std::vector<std::string>>();
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
-  cmd->add_option("--count", *count, "number of IMUs")->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--count", *count, "number of IMUs")->required()->check(whole_number(1));
   cmd->add_option("--candidates", *candidates, "'surface' (sampled surface nodes) or a file of x y z lines");
-  cmd->add_option("--max-candidates", *max_candidates, "surface candidates to sample")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-candidates", *max_candidates, "surface candidates to sample")->check(whole_number(1));
   cmd->add_option("--case", *cases, "contact case to place for (repeatable; default: all)");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {

@@ -21,8 +21,10 @@ void add_reduce_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
   cmd->add_option("--case", *cases, "contact case (repeatable; default: all)");
-  cmd->add_option("--energy", *energy, "retained Hankel-value energy in (0, 1] (default: the robot file's)");
-  cmd->add_option("--max-order", *max_order, "cap on the reduced order r (default: the robot file's)");
+  cmd->add_option("--energy", *energy, "retained Hankel-value energy in (0, 1] (default: the robot file's)")
+      ->check(finite_number(0.0, Bound::exclusive, 1.0));
+  cmd->add_option("--max-order", *max_order, "cap on the reduced order r (default: the robot file's)")
+      ->check(whole_number(1));
   cmd->add_option("--route", *route, "auto | dense | ritz (docs/reduction.md)");
   cmd->add_option("--out", *out, "reduction file to write (default: <robot>.reduction.json)");
   cmd->add_flag("--no-errors", *no_errors, "skip the a-posteriori error evaluation");

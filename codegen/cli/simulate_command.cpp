@@ -21,15 +21,19 @@ void add_simulate_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   req->inputs.duration = 1.0;
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
-  cmd->add_option("--duration", req->inputs.duration, "simulated time (s)")->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", req->inputs.seed, "random seed (same seed, same inputs)");
+  cmd->add_option("--duration", req->inputs.duration, "simulated time (s)")->check(finite_number(0.0, Bound::exclusive));
+  cmd->add_option("--seed", req->inputs.seed, "random seed (same seed, same inputs)")->check(whole_number(0));
   cmd->add_option("--out", *out, "output folder")->required();
-  cmd->add_option("--force-rms", req->inputs.force_rms, "RMS of each force component (N); 0 = automatic");
-  cmd->add_option("--force-cutoff", req->inputs.force_cutoff_hz, "force band limit (Hz)");
-  cmd->add_option("--pressure-max", req->inputs.pressure_max, "chamber pressures lie in [0, this] (Pa)");
-  cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)");
-  cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)");
-  cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)");
+  cmd->add_option("--force-rms", req->inputs.force_rms, "RMS of each force component (N); 0 = automatic")
+      ->check(finite_number(0.0, Bound::inclusive));
+  cmd->add_option("--force-cutoff", req->inputs.force_cutoff_hz, "force band limit (Hz)")->check(finite_number(0.0, Bound::exclusive));
+  cmd->add_option("--pressure-max", req->inputs.pressure_max, "chamber pressures lie in [0, this] (Pa)")
+      ->check(finite_number(0.0, Bound::inclusive));
+  cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)")->check(finite_number(0.0, Bound::exclusive));
+  cmd->add_option("--move-contact", *moving, "move the contact to the next case every this many s (0 = stay)")
+      ->check(finite_number(0.0, Bound::inclusive));
+  cmd->add_option("--snapshots", req->snapshot_count, "about this many full-field snapshots (0 = none)")
+      ->check(whole_number(0));
   cmd->add_option("--sensor-log", req->sensor_log,
                   "also write the raw IMU and pressure log a robot would record (docs/recordings.md)");
   cmd->add_option("--force-log", req->force_log, "also write the true contact force as a force sensor's log");
@@ -38,7 +42,8 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--marker-sites", *sites, "marker sites: a marker-sites file, or auto:N spread over the surface")
       ->capture_default_str();
   cmd->add_option("--marker-noise", req->marker_noise, "standard deviation of each marker coordinate (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
@@ -57,6 +62,7 @@ void add_simulate_command(CLI::App& app) {
     show_progress("simulating " + robot.name);
     const codegen::SimulateSummary s = codegen::simulate_to_directory(robot, model, *req, *out);
     show_progress("");
+    check_displacement(model, s.max_probe_displacement, "the largest probe displacement");
     nlohmann::json files = nlohmann::json::array();
     for (const auto& f : s.files) files.push_back(f.string());
     const nlohmann::json j = {{"robot", robot.name}, {"dir", s.dir.string()}, {"n", s.n}, {"steps", s.steps},

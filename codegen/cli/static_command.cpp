@@ -2,6 +2,7 @@
 // Static displacement K u = A_e f + B_p p (MATH.md §1 with x'' = x' = 0) at a probe point,
 // interpolated with the shape functions of the element that contains it.
 #include <iostream>
+#include <limits>
 
 #include "cli.hpp"
 #include "proprio/codegen/error.hpp"
@@ -30,19 +31,12 @@ void add_static_command(CLI::App& app) {
     }
     for (const auto& p : *pressures) {
       const auto [name, value] = split_assignment(p, "--pressure");
-      double pa = 0.0;
-      try {
-        std::size_t used = 0;
-        pa = std::stod(value, &used);
-        if (used != value.size()) throw std::invalid_argument(value);
-      } catch (const std::exception&) {
-        throw codegen::Error("--pressure " + name + ": expected a number in Pa, got '" + value + "'");
-      }
-      load += model.B_p.col(model.chamber_index(name)) * pa;
+      load += model.B_p.col(model.chamber_index(name)) * parse_number(value, "--pressure " + name + " (Pa)");
     }
     const codegen::SparseMatrix probe_rows = codegen::point_interpolation(model, point);
     const Eigen::VectorXd u = model.K_factor()->solve(load);
     const Eigen::Vector3d d = probe_rows * u;
+    check_displacement(model, u.allFinite() ? d.norm() : std::numeric_limits<double>::infinity(), "the displacement at the probe");
     if (*json) {
       std::cout << nlohmann::json{{"probe", to_json(point)}, {"displacement", to_json(d)}}.dump(2) << "\n";
     } else {

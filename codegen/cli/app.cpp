@@ -1,0 +1,38 @@
+// proprio::cli::run(): the `proprio` program's command line, its sub-commands and its exit
+// statuses, as a function so that tests run it in their own process (main.cpp calls it).
+#include <exception>
+#include <iostream>
+
+#include "cli.hpp"
+#include "run.hpp"
+#include "proprio/codegen/error.hpp"
+
+namespace proprio::cli {
+
+int run(int argc, const char* const* argv) {
+  CLI::App app{"proprio: FEM models, balanced model reduction and real-time estimator generation for soft robots"};
+  app.require_subcommand(1);
+  app.footer("The end-to-end demo on the built-in robots is a program of its own: proprio-demo (docs/demo.md).");
+  add_mesh_command(app);
+  add_static_command(app);
+  add_modes_command(app);
+  add_simulate_command(app);
+  add_export_command(app);
+  add_reduce_command(app);
+  add_place_command(app);
+  add_generate_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const codegen::Error& e) {
+    std::cerr << "proprio: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "proprio: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace proprio::cli
