@@ -4,11 +4,14 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/robot.hpp"
+#include "support/error_message.hpp"
 
 using namespace proprio::codegen;
+using proprio::codegen::test::error_message;
 
 namespace {
 
@@ -203,21 +206,79 @@ TEST(RobotTest, MaterialRanges) {
   EXPECT_NE(incompressible.find("poisson_ratio"), std::string::npos) << incompressible;
   EXPECT_NE(incompressible.find("incompressible"), std::string::npos) << incompressible;
   EXPECT_NE(error_of(with("poisson_ratio: 0.45", "poisson_ratio: 0.7")).find("incompressible"), std::string::npos);
-  EXPECT_NE(error_of(with("poisson_ratio: 0.45", "poisson_ratio: -1")).find("must be > -1"), std::string::npos);
-  EXPECT_NE(error_of(with("youngs_modulus: 1.0e5", "youngs_modulus: 0")).find("'material.youngs_modulus' must be > 0"),
+  EXPECT_NE(error_of(with("poisson_ratio: 0.45", "poisson_ratio: -1")).find("'material.poisson_ratio' = -1 is outside [-0.5, 0.49]"),
             std::string::npos);
-  EXPECT_NE(error_of(with("youngs_modulus: 1.0e5", "youngs_modulus: -3")).find("'material.youngs_modulus' must be > 0"),
+  EXPECT_NE(error_of(with("youngs_modulus: 1.0e5", "youngs_modulus: 0")).find("'material.youngs_modulus' = 0 is outside [10, 1e+12] Pa"),
             std::string::npos);
-  EXPECT_NE(error_of(with("density: 1070", "density: 0")).find("'material.density' must be > 0"), std::string::npos);
+  EXPECT_NE(error_of(with("youngs_modulus: 1.0e5", "youngs_modulus: -3")).find("'material.youngs_modulus' = -3 is outside"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("density: 1070", "density: 0")).find("'material.density' = 0 is outside [1, 100000] kg/m^3"), std::string::npos);
   EXPECT_NE(error_of(with("density: 1070", "density: soft")).find("must be a number, got 'soft'"), std::string::npos);
-  EXPECT_NE(error_of(with("density: 1070", "density: 1070, rayleigh: {mass: -1}")).find("'material.rayleigh.mass' must be >= 0"),
+  EXPECT_NE(error_of(with("density: 1070", "density: 1070, rayleigh: {mass: -1}")).find("'material.rayleigh.mass' = -1 is outside [0, 10000] 1/s"),
             std::string::npos);
+}
+
+// Issue 24: numbers at which the linear FEM in double precision overflows, locks or answers far
+// from the physics without failing are refused by key, with the range (robot.hpp, limits) and the
+// reason; the values at the limits are accepted.
+TEST(RobotTest, HostileNumbersAreRefusedByKeyWithTheRange) {
+  struct Case {
+    std::string from, to, message;
+  };
+  const std::vector<Case> cases = {
+      {"poisson_ratio: 0.45", "poisson_ratio: 0.49999999", "'material.poisson_ratio' = 0.49999999 is outside [-0.5, 0.49]: beyond it the displacement elements lock and the model is too stiff"},
+      {"poisson_ratio: 0.45", "poisson_ratio: 0.495", "'material.poisson_ratio' = 0.495 is outside [-0.5, 0.49]"},
+      {"poisson_ratio: 0.45", "poisson_ratio: -0.999999", "'material.poisson_ratio' = -0.999999 is outside [-0.5, 0.49]"},
+      {"poisson_ratio: 0.45", "poisson_ratio: .nan", "'material.poisson_ratio' must be a finite number"},
+      {"youngs_modulus: 1.0e5", "youngs_modulus: 1e-300", "'material.youngs_modulus' = 1e-300 is outside [10, 1e+12] Pa: from a soft gel to diamond"},
+      {"youngs_modulus: 1.0e5", "youngs_modulus: 1e308", "'material.youngs_modulus' = 1e308 is outside [10, 1e+12] Pa"},
+      {"youngs_modulus: 1.0e5", "youngs_modulus: .inf", "'material.youngs_modulus' must be a finite number"},
+      {"youngs_modulus: 1.0e5", "youngs_modulus: 1e999", "'material.youngs_modulus' must be a finite number, got '1e999'"},
+      {"density: 1070", "density: 1e308", "'material.density' = 1e308 is outside [1, 100000] kg/m^3: from a foam to osmium"},
+      {"density: 1070", "density: 1e-300", "'material.density' = 1e-300 is outside [1, 100000] kg/m^3"},
+      {"density: 1070", "density: 1070, rayleigh: {stiffness: 1e308}", "'material.rayleigh.stiffness' = 1e308 is outside [0, 1] s"},
+      {"density: 1070", "density: 1070, rayleigh: {mass: 1e308}", "'material.rayleigh.mass' = 1e308 is outside [0, 10000] 1/s"},
+      {"length: 0.15", "length: 1000", "'geometry.length' = 1000 is outside [0.0001, 10] m: a body dimension must be between 0.1 mm and 10 m (is the file in millimetres?)"},
+      {"length: 0.15", "length: 1e-9", "'geometry.length' = 1e-9 is outside [0.0001, 10] m"},
+      {"radius: 0.005", "radius: 1e308", "'geometry.radius' = 1e308 is outside [0.0001, 10] m"},
+      {"size: 0.004", "size: 1e-300", "'mesh.size' = 1e-300 is outside [0.0001, 10] m"},
+      {"size: 0.004", "size: .nan", "'mesh.size' must be a finite number"},
+      {"{kind: cylinder, length: 0.15, radius: 0.005}", "{kind: box, size: [0.01, 30, 0.01]}", "'geometry.size[1]' = 30 is outside [0.0001, 10] m"},
+      {"{kind: cylinder, length: 0.15, radius: 0.005}", "{kind: pneunet, length: 24, ribs: 2000}", "'geometry.length' = 24 is outside [0.0001, 10] m"},
+      {"{kind: cylinder, length: 0.15, radius: 0.005}", "{kind: pneunet, ribs: 2000}", "'geometry.chambers' * 'geometry.ribs' = 4000 is more than 64 ribs in all"},
+      {"{kind: cylinder, length: 0.15, radius: 0.005}", "{kind: stl, path: a.stl, scale: 0}", "'geometry.scale' = 0 is outside [1e-06, 1e+06]"},
+      {"{kind: cylinder, length: 0.15, radius: 0.005}", "{kind: stl, path: a.stl, scale: .nan}", "'geometry.scale' must be a finite number"},
+      {"name: bar", "name: bar\nsimulation: {dt: 10}", "'simulation.dt' = 10 is outside [0, 0.1] s: the PMI step of a soft robot's estimator"},
+      {"name: bar", "name: bar\nreduction: {energy: .nan}", "'reduction.energy' must be a finite number"},
+      {"name: bar", "name: bar\nreduction: {max_order: 99999999999999999999}", "'reduction.max_order' must be an integer, got '99999999999999999999'"},
+      {"name: bar", "name: bar\nsensors: {place: -1}", "'sensors.place' must be >= 1"},
+      {"name: bar", "name: bar\nsensors: {imus: [{name: a, at: [0, .nan, 0]}]}", "'sensors.imus[0].at[1]' must be a finite number"},
+      {"name: bar", "name: bar\n{a: 1}: 2", "a key at top level must be a plain name, not a list or mapping"},
+      {"name: bar", "name: [bar]", "'name' must be a string"},
+      {"normal: [0, 0, 2]", "normal: [0, 0, 1e400]", "'fixed[0].plane.normal[2]' must be a finite number, got '1e400'"},
+  };
+  for (const Case& c : cases) {
+    const std::string m = error_of(with(c.from, c.to));
+    EXPECT_NE(m.find(c.message), std::string::npos) << c.to << "\n  got: " << m;
+    EXPECT_EQ(m.find("robot file: "), 0u) << m;
+  }
+  // The limits themselves are accepted.
+  EXPECT_EQ(error_of(with("poisson_ratio: 0.45", "poisson_ratio: 0.49")), "");
+  EXPECT_EQ(error_of(with("poisson_ratio: 0.45", "poisson_ratio: -0.5")), "");
+  EXPECT_EQ(error_of(with("youngs_modulus: 1.0e5", "youngs_modulus: 1e12")), "");
+  EXPECT_EQ(error_of(with("density: 1070", "density: 1")), "");
+  EXPECT_EQ(error_of(with("length: 0.15", "length: 10")), "");
+}
+
+TEST(RobotTest, AFolderIsNotARobotFile) {
+  const std::string m = error_message([] { load_robot(PROPRIO_TEST_DATA_DIR); });
+  EXPECT_EQ(m, std::string(PROPRIO_TEST_DATA_DIR) + ": is a folder, not a robot file");
 }
 
 TEST(RobotTest, OtherRanges) {
   EXPECT_NE(error_of(with("element: tet10", "element: hex8")).find("'mesh.element' must be tet4 or tet10, got 'hex8'"),
             std::string::npos);
-  EXPECT_NE(error_of(with("size: 0.004", "size: 0")).find("'mesh.size' must be > 0"), std::string::npos);
+  EXPECT_NE(error_of(with("size: 0.004", "size: 0")).find("'mesh.size' = 0 is outside [0.0001, 10] m"), std::string::npos);
   EXPECT_NE(error_of(kMinimal + "simulation: {dt: 0}\n").find("'simulation.dt' must be > 0"), std::string::npos);
   EXPECT_NE(error_of(kMinimal + "reduction: {energy: 1.5}\n").find("'reduction.energy' must be in (0, 1]"),
             std::string::npos);

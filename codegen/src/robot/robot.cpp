@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -54,7 +55,8 @@ class Ctx {
     expect_map();
     std::set<std::string> seen;
     for (const auto& kv : node_) {
-      const auto key = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) Ctx(kv.first, path_, file_).fail("a key " + (path_.empty() ? std::string("at top level") : "in '" + path_ + "'") + " must be a plain name, not a list or mapping");
+      const auto key = kv.first.Scalar();
       // yaml-cpp keeps both entries of a repeated key and lookups see only the first: refuse it.
       if (!seen.insert(key).second)
         Ctx(kv.first, path_, file_).fail("duplicate key '" + key + "' " + (path_.empty() ? "at top level" : "in '" + path_ + "'"));
@@ -82,7 +84,11 @@ class Ctx {
       if (!std::isfinite(v)) fail(where() + " must be a finite number");
       return v;
     } catch (const YAML::BadConversion&) {
-      fail(where() + " must be a number, got '" + node_.Scalar() + "'");
+      // A number beyond double's range (1e999) is a number still: say what is wrong with it.
+      char* end = nullptr;
+      const std::string& text = node_.Scalar();
+      const bool numeric = !text.empty() && (std::strtod(text.c_str(), &end), end == text.c_str() + text.size());
+      fail(where() + (numeric ? " must be a finite number" : " must be a number") + ", got '" + text + "'");
     }
   }
   int as_int() const {
@@ -113,6 +119,22 @@ class Ctx {
     const double v = as_double();
     if (!(v >= 0.0)) fail(where() + " must be >= 0, got " + node_.Scalar());
     return v;
+  }
+  /// A number in [lo, hi] (the limits of robot.hpp); `why` says what goes wrong outside.
+  double within(double lo, double hi, const char* unit, const std::string& why) const {
+    const double v = as_double();
+    if (!(v >= lo && v <= hi)) {
+      std::ostringstream os;
+      os << where() << " = " << node_.Scalar() << " is outside [" << lo << ", " << hi << "]" << unit << ": " << why
+         << " (docs/robot-file.md, \"Limits\")";
+      fail(os.str());
+    }
+    return v;
+  }
+  /// A body dimension in metres (limits::length_min .. length_max).
+  double length() const {
+    return within(limits::length_min, limits::length_max, " m",
+                  "a body dimension must be between 0.1 mm and 10 m (is the file in millimetres?)");
   }
 
  private:
@@ -185,27 +207,29 @@ void parse_geometry(const Ctx& g, const std::filesystem::path& base_dir, Geometr
   if (kind == "cylinder") {
     g.only_keys({"kind", "length", "radius"});
     geo.kind = Geometry::Kind::cylinder;
-    geo.length = g.required("length").positive();
-    geo.radius = g.required("radius").positive();
+    geo.length = g.required("length").length();
+    geo.radius = g.required("radius").length();
   } else if (kind == "box") {
     g.only_keys({"kind", "size"});
     geo.kind = Geometry::Kind::box;
     const Ctx s = g.required("size");
-    geo.size = s.as_vec3();
-    if ((geo.size.array() <= 0.0).any()) s.fail(s.where() + " must be > 0 in every axis");
+    for (int i = 0; i < 3; ++i) {
+      if (!s.node().IsSequence() || s.node().size() != 3) s.fail(s.where() + " must be a list of 3 numbers [x, y, z]");
+      geo.size[i] = s.item(static_cast<std::size_t>(i)).length();
+    }
   } else if (kind == "pneunet") {
     g.only_keys({"kind", "length", "width", "height", "base_thickness", "wall", "gap", "chambers", "ribs",
                  "channel_width", "channel_height"});
     geo.kind = Geometry::Kind::pneunet;
     PneuNetParams& p = geo.pneunet;
-    if (g.has("length")) p.length = g.child("length").positive();
-    if (g.has("width")) p.width = g.child("width").positive();
-    if (g.has("height")) p.height = g.child("height").positive();
-    if (g.has("base_thickness")) p.base_thickness = g.child("base_thickness").positive();
-    if (g.has("wall")) p.wall = g.child("wall").positive();
-    if (g.has("gap")) p.gap = g.child("gap").positive();
-    if (g.has("channel_width")) p.channel_width = g.child("channel_width").positive();
-    if (g.has("channel_height")) p.channel_height = g.child("channel_height").positive();
+    if (g.has("length")) p.length = g.child("length").length();
+    if (g.has("width")) p.width = g.child("width").length();
+    if (g.has("height")) p.height = g.child("height").length();
+    if (g.has("base_thickness")) p.base_thickness = g.child("base_thickness").length();
+    if (g.has("wall")) p.wall = g.child("wall").length();
+    if (g.has("gap")) p.gap = g.child("gap").length();
+    if (g.has("channel_width")) p.channel_width = g.child("channel_width").length();
+    if (g.has("channel_height")) p.channel_height = g.child("channel_height").length();
     if (g.has("chambers")) {
       p.chambers = g.child("chambers").as_int();
       if (p.chambers < 1) g.child("chambers").fail("'geometry.chambers' must be >= 1");
@@ -214,13 +238,17 @@ void parse_geometry(const Ctx& g, const std::filesystem::path& base_dir, Geometr
       p.ribs = g.child("ribs").as_int();
       if (p.ribs < 1) g.child("ribs").fail("'geometry.ribs' must be >= 1");
     }
+    if (p.chambers * static_cast<long>(p.ribs) > limits::pneunet_cells_max)
+      g.fail("'geometry.chambers' * 'geometry.ribs' = " + std::to_string(p.chambers * static_cast<long>(p.ribs)) +
+             " is more than " + std::to_string(limits::pneunet_cells_max) +
+             " ribs in all: gmsh's boolean cut of that many cavities takes too long (docs/robot-file.md, \"Limits\")");
     const std::string problem = pneunet_problem(p);
     if (!problem.empty()) g.fail("inconsistent PneuNet geometry in 'geometry': " + problem);
   } else if (kind == "stl" || kind == "msh") {
     if (kind == "stl") {
       g.only_keys({"kind", "path", "scale"});
       geo.kind = Geometry::Kind::stl;
-      if (g.has("scale")) geo.scale = g.child("scale").positive();
+      if (g.has("scale")) geo.scale = g.child("scale").within(1e-6, 1e6, "", "a unit conversion factor (0.001 for millimetres)");
     } else {
       g.only_keys({"kind", "path"});
       geo.kind = Geometry::Kind::msh;
@@ -284,30 +312,35 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
     }
     // A .msh file carries its own mesh: the size is not used there.
     if (r.geometry.kind == Geometry::Kind::msh) {
-      if (m.has("size")) r.mesh.size = m.child("size").positive();
+      if (m.has("size")) r.mesh.size = m.child("size").length();
     } else {
-      r.mesh.size = m.required("size").positive();
+      r.mesh.size = m.required("size").length();
     }
   }
 
   {
     const Ctx m = root.required("material");
     m.only_keys({"youngs_modulus", "poisson_ratio", "density", "rayleigh"});
-    r.material.youngs_modulus = m.required("youngs_modulus").positive();
+    r.material.youngs_modulus = m.required("youngs_modulus").within(
+        limits::youngs_min, limits::youngs_max, " Pa", "from a soft gel to diamond; beyond, K's entries leave double precision");
     const Ctx nu = m.required("poisson_ratio");
     r.material.poisson_ratio = nu.as_double();
     if (r.material.poisson_ratio >= 0.5)
       nu.fail("'material.poisson_ratio' = " + nu.node().Scalar() +
               " is not supported: nu must be < 0.5 (incompressible or nearly incompressible materials "
               "need a mixed formulation, which this linear displacement FEM does not have)");
-    if (r.material.poisson_ratio <= -1.0)
-      nu.fail("'material.poisson_ratio' must be > -1, got " + nu.node().Scalar());
-    r.material.density = m.required("density").positive();
+    nu.within(limits::poisson_min, limits::poisson_max, "",
+              "beyond it the displacement elements lock and the model is too stiff");
+    r.material.density = m.required("density").within(limits::density_min, limits::density_max, " kg/m^3",
+                                                       "from a foam to osmium");
     if (m.has("rayleigh")) {
       const Ctx d = m.child("rayleigh");
       d.only_keys({"mass", "stiffness"});
-      if (d.has("mass")) r.material.rayleigh_mass = d.child("mass").non_negative();
-      if (d.has("stiffness")) r.material.rayleigh_stiffness = d.child("stiffness").non_negative();
+      if (d.has("mass"))
+        r.material.rayleigh_mass = d.child("mass").within(0.0, limits::rayleigh_mass_max, " 1/s", "damping of mass-proportional Rayleigh");
+      if (d.has("stiffness"))
+        r.material.rayleigh_stiffness =
+            d.child("stiffness").within(0.0, limits::rayleigh_stiffness_max, " s", "damping of stiffness-proportional Rayleigh");
     }
   }
 
@@ -401,7 +434,12 @@ RobotSpec parse(const YAML::Node& root_node, const std::filesystem::path& base_d
   if (root.has("simulation")) {
     const Ctx s = root.child("simulation");
     s.only_keys({"dt"});
-    if (s.has("dt")) r.simulation.dt = s.child("dt").positive();
+    if (s.has("dt")) {
+      r.simulation.dt = s.child("dt").positive();
+      s.child("dt").within(0.0, limits::dt_max, " s",
+                           "the PMI step of a soft robot's estimator; the random inputs' band limits (docs/simulate-output.md) "
+                           "need a sample rate of at least 10 Hz");
+    }
   }
 
   if (root.has("reduction")) {
@@ -434,7 +472,11 @@ RobotSpec parse_text(const std::string& yaml, const std::filesystem::path& base_
   } catch (const YAML::Exception& e) {
     throw RobotFileError(label + ": not valid YAML: " + e.what());
   }
-  return parse(root, base_dir, label);
+  try {
+    return parse(root, base_dir, label);
+  } catch (const YAML::Exception& e) {  // a conversion the schema did not foresee: still name the file
+    throw RobotFileError(label + ": " + e.what());
+  }
 }
 
 }  // namespace
@@ -469,6 +511,8 @@ RobotSpec parse_robot(const std::string& yaml, const std::filesystem::path& base
 }
 
 RobotSpec load_robot(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw RobotFileError(file.string() + ": is a folder, not a robot file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw RobotFileError(file.string() + ": cannot open robot file");
   std::ostringstream ss;

@@ -54,6 +54,31 @@ bool better(const Score& a, const Score& b, double scale) {
   return a.logdet > b.logdet + 1e-12;
 }
 
+/// The longest edge of the mesh's boundary triangles (their corner nodes).
+double longest_surface_edge(const Mesh& mesh) {
+  double longest = 0.0;
+  const auto& b = mesh.boundary;
+  for (Eigen::Index f = 0; f < b.cols(); ++f)
+    for (int k = 0; k < 3; ++k)
+      longest = std::max(longest, (mesh.nodes.col(b(k, f)) - mesh.nodes.col(b((k + 1) % 3, f))).norm());
+  return longest;
+}
+
+/// Throws ModelError naming the IMU unless `nearest` (its nearest unclamped surface node) lies
+/// within one surface element of `site`: a site farther off is a typo, not a bonding place.
+void check_site_near_surface(const FemModel& model, const std::string& name, const Eigen::Vector3d& site,
+                             int nearest) {
+  const double distance = (model.mesh.nodes.col(nearest) - site).norm();
+  const double allowed = longest_surface_edge(model.mesh);
+  if (!(distance <= allowed)) {
+    std::ostringstream os;
+    os << "IMU '" << name << "' at (" << site.x() << ", " << site.y() << ", " << site.z() << ") is " << distance
+       << " m from the body's nearest unclamped surface node; a site must lie within " << allowed
+       << " m of one (the mesh's longest surface edge; docs/robot-file.md, \"Limits\")";
+    throw SiteError(os.str());
+  }
+}
+
 }  // namespace
 
 ImuPlate make_plate(const FemModel& model, const std::string& name, const Eigen::Vector3d& site) {
@@ -65,6 +90,7 @@ ImuPlate make_plate(const FemModel& model, const std::string& name, const Eigen:
   });
   if (candidates.size() < 3)
     throw ModelError("IMU '" + name + "': fewer than three unclamped surface nodes for its plate");
+  check_site_near_surface(model, name, site, candidates[0]);
   const int a = candidates[0];
   int b = -1, c = -1;
   for (std::size_t t = 1; t < candidates.size() && b < 0; ++t)
@@ -289,7 +315,9 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     ImuPlate plate;
     try {
-      plate = make_plate(model, "candidate" + std::to_string(c), candidates[c]);
+      plate = make_plate(model, "candidate " + std::to_string(c + 1), candidates[c]);  // 1-based: the file's order
+    } catch (const SiteError&) {
+      throw;  // a candidate off the body is the user's typo: say so rather than drop it
     } catch (const ModelError&) {
       continue;
     }

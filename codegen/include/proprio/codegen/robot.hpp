@@ -60,6 +60,24 @@ struct PneuNetParams {
 /// blocks too short for their cavities, ...
 std::string pneunet_problem(const PneuNetParams& p);
 
+/// The ranges of the robot file's numbers (docs/robot-file.md, "Limits"), one set of rules for the
+/// parser, the STL check and the CLI. Outside them the linear FEM in double precision overflows,
+/// locks or answers far from the physics without failing, so the parser refuses them by key.
+namespace limits {
+inline constexpr double length_min = 1e-4;        ///< m: smallest body dimension, wall, gap, mesh size
+inline constexpr double length_max = 10.0;        ///< m: largest body extent (an STL in mm read as m is 1000x)
+inline constexpr double youngs_min = 10.0;        ///< Pa: softer than any gel
+inline constexpr double youngs_max = 1e12;        ///< Pa: stiffer than diamond
+inline constexpr double poisson_min = -0.5;       ///< below, the elements stiffen (docs/robot-file.md, "Limits")
+inline constexpr double poisson_max = 0.49;       ///< above, volumetric locking (no mixed formulation)
+inline constexpr double density_min = 1.0;        ///< kg/m^3: lighter than air is not a solid
+inline constexpr double density_max = 1e5;        ///< kg/m^3: denser than osmium
+inline constexpr double rayleigh_mass_max = 1e4;  ///< 1/s
+inline constexpr double rayleigh_stiffness_max = 1.0;  ///< s
+inline constexpr double dt_max = 0.1;             ///< s: the PMI step; a sample rate of at least 10 Hz
+inline constexpr int pneunet_cells_max = 64;      ///< chambers * ribs: the boolean cut grows with it
+}  // namespace limits
+
 struct Geometry {
   enum class Kind { cylinder, box, pneunet, stl, msh };
   Kind kind = Kind::cylinder;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "proprio/codegen/error.hpp"
 #include "proprio/codegen/fem.hpp"
 
 namespace proprio::codegen {
@@ -23,7 +24,15 @@ struct ImuPlate {
   double size() const { return std::max(p_ij.norm(), p_jk.norm()); }
 };
 
-/// Build the plate of an IMU at `site`. Throws ModelError if no three suitable nodes exist.
+/// A site farther from the body than make_plate() accepts (a ModelError naming the IMU).
+class SiteError : public ModelError {
+ public:
+  using ModelError::ModelError;
+};
+
+/// Build the plate of an IMU at `site`. Throws SiteError if the site lies farther than the mesh's
+/// longest surface edge from every unclamped surface node (docs/robot-file.md, "Limits"), and
+/// ModelError if no three suitable nodes exist.
 ImuPlate make_plate(const FemModel& model, const std::string& name, const Eigen::Vector3d& site);
 
 /// H (6m x n, eq. 4.3): rows [u_i - u_j; u_j - u_k] per IMU, over the free dofs (clamped
