@@ -487,8 +487,7 @@ TEST(MeshTest, StlErrors) {
   const std::string open = error_of("cube_open.stl");
   EXPECT_NE(open.find("is not watertight: 3 open edge(s)"), std::string::npos) << open;
   const std::string garbage = error_of("not_an_stl.stl");
-  EXPECT_NE(garbage.find("cannot read STL file"), std::string::npos) << garbage;
-  EXPECT_NE(garbage.find("not_an_stl.stl"), std::string::npos) << garbage;
+  EXPECT_NE(garbage.find("not_an_stl.stl' is neither an ASCII STL"), std::string::npos) << garbage;
   const std::string missing = error_of("no_such.stl");
   EXPECT_NE(missing.find("does not exist"), std::string::npos) << missing;
 }

@@ -3,16 +3,22 @@
 #include <gmsh.h>
 
 #include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <thread>
 #include <unordered_map>
 
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/stl.hpp"
 
 namespace proprio::codegen {
 namespace {
@@ -65,6 +71,36 @@ class GmshSession {
     return m;
   }
   std::lock_guard<std::mutex> lock_;
+};
+
+/// gmsh cannot be interrupted from outside a call and some inputs make it spin: while it works,
+/// a watchdog thread ends the process with a message once `limit_s` has passed (exit status 1,
+/// as for any error). Nothing of the run is written by then: outputs are written after meshing.
+class GmshWatchdog {
+ public:
+  GmshWatchdog(std::string what, double limit_s) : thread_([this, what = std::move(what), limit_s] {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (done_cv_.wait_for(lock, std::chrono::duration<double>(limit_s), [this] { return done_; })) return;
+    std::fprintf(stderr, "proprio: error: %s: gmsh ran past the meshing time limit of %.0f s (docs/robot-file.md, "
+                 "\"Limits\"); stopped\n", what.c_str(), limit_s);
+    std::_Exit(1);
+  }) {}
+  ~GmshWatchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    done_cv_.notify_one();
+    thread_.join();
+  }
+  GmshWatchdog(const GmshWatchdog&) = delete;
+  GmshWatchdog& operator=(const GmshWatchdog&) = delete;
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable done_cv_;
+  bool done_ = false;
+  std::thread thread_;
 };
 
 void set_size(double size) {
@@ -170,39 +206,17 @@ std::vector<std::array<std::size_t, 3>> stl_triangles() {
 void build_stl(const Geometry& g) {
   const std::string name = g.path.string();
   if (!std::filesystem::is_regular_file(g.path)) throw MeshError("STL file '" + name + "' does not exist");
+  // gmsh spins without end on some bad surfaces (a NaN corner, a zero-area triangle): check first.
+  check_stl_surface(read_stl(g.path), g.scale, name);
   try {
     gmsh::merge(name);
   } catch (const std::string& e) {
     throw MeshError("cannot read STL file '" + name + "': " + gmsh_message(e));
   }
-  // STL stores each triangle with its own corners; merge coincident ones so that the
-  // watertightness check below sees the real topology.
+  // STL stores each triangle with its own corners; merge coincident ones so that the surface is
+  // one connected triangulation for the classification below.
   gmsh::model::mesh::removeDuplicateNodes();
-  const auto tris = stl_triangles();
-  if (tris.empty()) throw MeshError("cannot read STL file '" + name + "': it holds no triangles");
-
-  // A closed, manifold surface has every edge shared by exactly two triangles.
-  std::map<std::pair<std::size_t, std::size_t>, int> edge_use;
-  for (const auto& t : tris)
-    for (int k = 0; k < 3; ++k) {
-      const std::size_t a = t[k], b = t[(k + 1) % 3];
-      ++edge_use[{std::min(a, b), std::max(a, b)}];
-    }
-  int open = 0, nonmanifold = 0;
-  std::pair<std::size_t, std::size_t> first_bad{0, 0};
-  for (const auto& [e, count] : edge_use) {
-    if (count == 2) continue;
-    if (open + nonmanifold == 0) first_bad = e;
-    (count == 1 ? open : nonmanifold) += 1;
-  }
-  if (open + nonmanifold > 0) {
-    std::vector<double> x, pc;
-    gmsh::model::mesh::getNode(first_bad.first, x, pc);
-    std::ostringstream os;
-    os << "STL file '" << name << "' is not watertight: " << open << " open edge(s) and " << nonmanifold
-       << " non-manifold edge(s); first at (" << x[0] << ", " << x[1] << ", " << x[2] << ")";
-    throw MeshError(os.str());
-  }
+  if (stl_triangles().empty()) throw MeshError("cannot read STL file '" + name + "': gmsh finds no triangles in it");
 
   if (g.scale != 1.0) {
     std::vector<std::size_t> tags;
@@ -383,6 +397,7 @@ Mesh make_mesh(const RobotSpec& robot) {
   Mesh mesh;
   try {
     GmshSession session(robot.name.empty() ? "robot" : robot.name);
+    const GmshWatchdog watchdog(what, kMeshTimeLimit);
     try {
       namespace occ = gmsh::model::occ;
       switch (g.kind) {

@@ -39,7 +39,13 @@ struct MeshQuality {
   double min_radius_ratio = 0.0, mean_radius_ratio = 0.0;
 };
 
-/// Mesh the robot's geometry (gmsh), then validate. Throws MeshError.
+/// The longest make_mesh() lets gmsh work (s) before it ends the process with a message: no
+/// input may hang the toolchain (docs/robot-file.md, "Limits"). The element budget keeps a
+/// valid robot's meshing to well under a minute on a laptop.
+inline constexpr double kMeshTimeLimit = 300.0;
+
+/// Mesh the robot's geometry (gmsh), then validate. Throws MeshError; ends the process (exit
+/// status 1, a message on stderr) if gmsh runs past kMeshTimeLimit.
 Mesh make_mesh(const RobotSpec& robot);
 
 /// Throws MeshError naming the first problem: an inverted or degenerate element (index and
