@@ -3,7 +3,6 @@
 // and output folders holding an earlier run's files. Each case asserts the exact outcome: a
 // non-zero exit with a message naming the problem, or headers that are right and compile.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -12,43 +11,15 @@
 #include <string>
 #include <vector>
 
+#include "support/run_program.hpp"
 #include "support/scratch_files.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-// Runs `program args...` without a shell, so that an argument may hold any byte but NUL.
-Result run_argv(const std::vector<std::string>& argv) {
-  int fds[2];
-  Result r;
-  if (pipe(fds) != 0) return r;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(fds[1], 1);
-    dup2(fds[1], 2);
-    close(fds[0]);
-    close(fds[1]);
-    std::vector<char*> args;
-    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    _exit(127);
-  }
-  close(fds[1]);
-  char buf[4096];
-  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) r.out.append(buf, static_cast<std::size_t>(n));
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+using proprio::test::Result;
+using proprio::test::run_argv;
 
 Result proprio(std::vector<std::string> args) {
   args.insert(args.begin(), PROPRIO_CLI);
@@ -245,6 +216,36 @@ TEST(GenerateHostile, AForeignFileInTheRobotsFolderIsRefusedByName) {
   const Result check = proprio({"generate", robot.string(), "--out", out, "--no-full", "--check"});
   EXPECT_EQ(check.exit_code, 1) << check.out;
   EXPECT_NE(check.out.find((folder / "notes.txt").string() + ": not written by this generation"), std::string::npos) << check.out;
+}
+
+// Nothing is written through a symbolic link below --out (out/proprio pointing elsewhere), and
+// what a killed run left next to the robot's folder (.arm.new-PID of a process that is gone) is
+// removed by the next run, while a live process's is left alone.
+TEST(GenerateHostile, SymlinkedParentIsRefusedAndLeftoversOfKilledRunsAreRemoved) {
+  const fs::path dir = scratch("symlink");
+  const fs::path robot = write_file(dir / "arm.yaml", robot_text("arm", {"tip"}));
+  const fs::path elsewhere = dir / "elsewhere";
+  fs::create_directories(elsewhere);
+  fs::create_directories(dir / "linked");
+  fs::create_directory_symlink(elsewhere, dir / "linked/proprio");
+  const Result g = proprio({"generate", robot.string(), "--out", (dir / "linked").string(), "--no-full"});
+  EXPECT_EQ(g.exit_code, 1) << g.out;
+  EXPECT_NE(g.out.find("'" + (dir / "linked/proprio").string() + "' is a symbolic link: generate writes only inside '" +
+                       (dir / "linked").string() + "' itself; nothing was written"),
+            std::string::npos)
+      << g.out;
+  EXPECT_TRUE(fs::is_empty(elsewhere));
+
+  const fs::path robots = dir / "out/proprio/robots";
+  const fs::path dead = robots / ".arm.new-999999999", live = robots / (".arm.new-" + std::to_string(::getpid()));
+  write_file(dead / "arm.hpp", "// half written\n");
+  write_file(live / "arm.hpp", "// another run's, still going\n");
+  write_file(robots / ".arm.old-999999998" / "arm.hpp", "// parked\n");
+  ASSERT_EQ(proprio({"generate", robot.string(), "--out", (dir / "out").string(), "--no-full"}).exit_code, 0);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_FALSE(fs::exists(robots / ".arm.old-999999998"));
+  EXPECT_TRUE(fs::exists(live / "arm.hpp"));
+  EXPECT_TRUE(fs::exists(robots / "arm/arm.hpp"));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // is replaced as a whole, so a build never compiles a mix of two runs' headers, and nothing an
 // earlier run wrote survives a run that does not write it.
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -69,6 +70,26 @@ fs::path swap_in(const fs::path& staging, const fs::path& target, const fs::path
   return parked;
 }
 
+/// Remove what an interrupted run of another process left next to the robot's folder: its
+/// `.ROBOT.new-PID` and `.ROBOT.old-PID` folders, when process PID no longer exists (a run that was
+/// killed before it could clean up). A live process's folders are its own.
+void remove_leftovers(const fs::path& parent, const std::string& robot) {
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(parent, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    for (const std::string& prefix : {"." + robot + ".new-", "." + robot + ".old-"}) {
+      if (name.rfind(prefix, 0) != 0) continue;
+      const std::string digits = name.substr(prefix.size());
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) continue;
+      const pid_t pid = static_cast<pid_t>(std::stol(digits));
+      if (::kill(pid, 0) != 0 && errno == ESRCH) {
+        std::error_code rm;
+        fs::remove_all(it->path(), rm);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<fs::path> unexpected_files(const std::vector<EmittedFile>& files, const std::string& robot, const fs::path& out_dir) {
@@ -92,6 +113,13 @@ std::vector<fs::path> unexpected_files(const std::vector<EmittedFile>& files, co
 WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::string& robot, const fs::path& out_dir) {
   const fs::path folder = robot_folder(robot);
   WrittenFiles result;
+  // Nothing is written through a symbolic link below --out: it could point anywhere.
+  for (fs::path step = out_dir; const fs::path& part : folder.parent_path()) {
+    step /= part;
+    if (fs::is_symlink(fs::symlink_status(step)))
+      throw GenerateError("'" + step.string() + "' is a symbolic link: generate writes only inside '" + out_dir.string() +
+                          "' itself; nothing was written");
+  }
   const fs::file_status existing = fs::symlink_status(out_dir / folder);
   if (fs::exists(existing) && !fs::is_directory(existing))
     throw GenerateError("'" + (out_dir / folder).string() + "' is not a folder (a file or a symbolic link), and it would be replaced: nothing was written");
@@ -107,6 +135,7 @@ WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::strin
   const fs::path staging = out_dir / folder.parent_path() / tag;
   const fs::path parked = out_dir / folder.parent_path() / ("." + robot + ".old-" + std::to_string(::getpid()));
   std::error_code ec;
+  remove_leftovers(out_dir / folder.parent_path(), robot);
   fs::remove_all(staging, ec);
   fs::create_directories(staging, ec);
   if (ec) throw GenerateError("cannot create directory '" + staging.string() + "': " + ec.message());

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "io/output_folder.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/matrix_market.hpp"
 
@@ -41,6 +42,8 @@ ExportedFiles export_model(const FemModel& model, const std::string& case_name,
 
   ExportedFiles files{out_dir / "M.mtx", out_dir / "K.mtx", out_dir / "A_e.mtx",
                       out_dir / "B_p.mtx", out_dir / "model.json"};
+  for (const auto* f : {&files.M, &files.K, &files.A_e, &files.B_p, &files.model_json})
+    detail::check_inside(out_dir, *f, "export");
   const std::string origin = "proprio export" + (robot_name.empty() ? "" : ": robot " + robot_name) +
                              ", contact case '" + case_name + "'\n" +
                              "rows/columns: free dofs in the order of model.json global_of_free\n";

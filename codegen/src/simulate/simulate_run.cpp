@@ -7,8 +7,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 
 #include "io/number_text.hpp"
+#include "io/output_folder.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/recordings.hpp"
 #include "proprio/codegen/registration.hpp"
@@ -106,6 +108,30 @@ Eigen::VectorXd static_equilibrium(const FemModel& model, const InputSeries& inp
   return x;
 }
 
+/// What a run holds in memory, in bytes: every per-sample series (the inputs, the probes, the
+/// energy, and the optional sensor log, markers and force log, each held twice: as recorded and
+/// as written) plus the snapshots' n x S block. The sparse factor is not counted (mesh sizes are
+/// bounded by the mesher's element budget).
+double run_memory_bytes(const FemModel& model, const SimulateRequest& request, double samples, std::size_t probes,
+                        std::size_t imus) {
+  const double p = static_cast<double>(model.p());
+  double per_sample = 3.0 + p + 1.0 + 3.0 * static_cast<double>(probes) + 1.0;
+  if (!request.sensor_log.empty()) per_sample += 6.0 * static_cast<double>(imus) + p + 1.0;
+  if (!request.markers.empty()) per_sample += 3.0 * static_cast<double>(request.marker_sites.empty() ? 10 : request.marker_sites.size()) + 1.0;
+  if (!request.force_log.empty()) per_sample += 4.0;
+  const double snapshots = std::min(static_cast<double>(std::max(0L, request.snapshot_count)), samples);
+  return 8.0 * (2.0 * per_sample * samples + snapshots * model.n());
+}
+
+/// The band limits must lie below half the sample rate 1 / (2 dt); say which option and which dt.
+void check_band_limit(double cutoff_hz, const char* what, double dt) {
+  if (cutoff_hz < 0.5 / dt) return;
+  std::ostringstream os;
+  os << "simulate: the " << what << " " << cutoff_hz << " Hz must be below half the sample rate, 1 / (2 dt) = "
+     << 0.5 / dt << " Hz, with dt = " << dt << " s (the robot file's simulation.dt): lower it or make dt smaller";
+  throw Error(os.str());
+}
+
 }  // namespace
 
 SimulationRecord simulate(const FemModel& model, const InputSeries& inputs,
@@ -186,6 +212,17 @@ std::vector<std::filesystem::path> write_simulation(const FemModel& model,
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("simulate: cannot create " + dir.string() + ": " + ec.message());
+  for (const char* f : {"timeseries.csv", "scenario.json", "snapshots.bin", "snapshots.pvd", "snapshots"})
+    detail::check_inside(dir, dir / f, "simulate");
+  // An earlier run's snapshots would be mistaken for this one's: remove them (only the files
+  // this function writes, by name).
+  for (const char* f : {"snapshots.bin", "snapshots.pvd"}) std::filesystem::remove(dir / f, ec);
+  for (auto it = std::filesystem::directory_iterator(dir / "snapshots", ec); !ec && it != std::filesystem::directory_iterator();
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind("step_", 0) == 0 && it->path().extension() == ".vtu") std::filesystem::remove(it->path(), ec);
+  }
+  ec.clear();
   std::vector<std::filesystem::path> files;
 
   // ---- timeseries.csv: one row per sample k = 0..N ----
@@ -322,6 +359,20 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
     else
       inputs.contact_schedule = {0};
   }
+  check_band_limit(inputs.force_cutoff_hz, "force band limit (--force-cutoff)", inputs.dt);
+  check_band_limit(inputs.pressure_cutoff_hz, "pressure band limit (--pressure-cutoff)", inputs.dt);
+  const double steps = std::max(1.0, std::round(inputs.duration / inputs.dt));
+  const double bytes = run_memory_bytes(model, request, steps + 1.0, robot.sensors.imus.size() + request.probes.size(),
+                                        robot.sensors.imus.size());
+  if (steps > kMaxSimulateSteps || bytes > kMaxSimulateBytes) {
+    std::ostringstream os;
+    os.precision(3);
+    os << "simulate: a duration of " << inputs.duration << " s at dt = " << inputs.dt << " s is " << steps
+       << " PMI steps on " << model.n() << " dof, holding about " << bytes / 1e9 << " GB; the limits are "
+       << kMaxSimulateSteps << " steps and " << kMaxSimulateBytes / 1e9
+       << " GB (docs/simulate-output.md, \"Limits\"): make the duration (--duration) shorter";
+    throw Error(os.str());
+  }
   if (inputs.force_rms == 0.0)
     inputs.force_rms = auto_force_rms(model, inputs.contact_schedule, request.displacement_fraction);
 
@@ -396,6 +447,9 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
       if (marker_observer) marker_observer(k, sim);
     };
   SimulationRecord record = simulate(model, series, probes, options);
+  if (!record.probe_displacement.allFinite() || !record.energy.allFinite())
+    throw Error("simulate: the motion is not finite: the inputs are beyond what double precision holds "
+                "(make --force-rms or --pressure-max smaller); nothing was written");
   record.generator = inputs;
 
   SimulateSummary summary;

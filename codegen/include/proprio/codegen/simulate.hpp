@@ -227,6 +227,12 @@ std::vector<std::filesystem::path> write_simulation(const FemModel& model,
                                                     const std::string& robot_name = {},
                                                     bool vtu = true);
 
+/// simulate_to_directory()'s caps (docs/simulate-output.md, "Limits"): a run holds its whole record
+/// in memory, so a duration that would need more than this is refused, with the estimate, before
+/// any work.
+inline constexpr double kMaxSimulateSteps = 1e7;
+inline constexpr double kMaxSimulateBytes = 2e9;
+
 /// What `proprio simulate` asks for.
 struct SimulateRequest {
   RandomInputOptions inputs;  ///< inputs.dt is replaced by `dt`; force_rms 0 = automatic
