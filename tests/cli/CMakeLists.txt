@@ -19,6 +19,11 @@ if(TARGET proprio_cli)
     PROPRIO_CLI="$<TARGET_FILE:proprio_cli>" PROPRIO_CXX="${CMAKE_CXX_COMPILER}" PROPRIO_HEADER_FLAGS="${header_flags}")
   target_include_directories(cli_generate_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
   add_dependencies(cli_generate_hostile_test proprio_cli)
+
+  # Every sub-command on hostile input (issue 24): options, robot files, models, output folders.
+  # The program runs in the test's process (proprio::cli::run()).
+  proprio_add_gtest(cli_hostile_test hostile_test.cpp LIBS proprio_cli_app LABELS cli)
+  target_include_directories(cli_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
 endif()
 
 if(TARGET proprio-demo)
