@@ -24,7 +24,8 @@ ForceLog force_log_from_table(const CsvTable& table) {
   recordings::check_times(log.t, table.lines, table.source, index[0] + 1, "t");
   const Eigen::Index n = static_cast<Eigen::Index>(table.rows());
   log.force.resize(3, n);
-  for (int a = 0; a < 3; ++a)
+  // A table of no samples leaves the matrix empty (a row of a 3 x 0 matrix offsets a null pointer).
+  for (int a = 0; a < 3 && n > 0; ++a)
     log.force.row(a) = Eigen::Map<const Eigen::RowVectorXd>(table.values[static_cast<std::size_t>(index[a + 1])].data(), n);
   return log;
 }

@@ -145,7 +145,8 @@ MarkerRecord markers_from_table(const CsvTable& table) {
       const std::string col = rec.markers[static_cast<std::size_t>(j)] + "." + kAxes[a];
       const int c = table.find(col);
       if (c < 0) throw RecordingError(table.source + ": no column `" + col + "` (marker `" + rec.markers[static_cast<std::size_t>(j)] + "`)");
-      rec.positions.row(3 * j + a) = Eigen::Map<const Eigen::RowVectorXd>(table.values[static_cast<std::size_t>(c)].data(), n);
+      if (n > 0)  // a table of no samples: no row to fill (Eigen's row of a 3m x 0 matrix offsets a null pointer)
+        rec.positions.row(3 * j + a) = Eigen::Map<const Eigen::RowVectorXd>(table.values[static_cast<std::size_t>(c)].data(), n);
     }
   rec.t = table.values[static_cast<std::size_t>(t_col)];
   recordings::check_times(rec.t, table.lines, table.source, t_col + 1, "t");

@@ -88,12 +88,13 @@ SensorLog sensor_log_from_table(const CsvTable& table, const RobotSpec& robot) {
   log.gyro.resize(3 * m, ns);
   log.pressure.resize(nc, ns);
   auto column = [&](std::size_t e) { return Eigen::Map<const Eigen::RowVectorXd>(table.values[static_cast<std::size_t>(index[e])].data(), ns); };
-  for (Eigen::Index i = 0; i < m; ++i)
+  // A table of no samples leaves the matrices empty (a row of a 3m x 0 matrix offsets a null pointer).
+  for (Eigen::Index i = 0; i < m && ns > 0; ++i)
     for (int a = 0; a < 3; ++a) {
       log.accel.row(3 * i + a) = column(static_cast<std::size_t>(1 + 6 * i + a));
       log.gyro.row(3 * i + a) = column(static_cast<std::size_t>(1 + 6 * i + 3 + a));
     }
-  for (Eigen::Index c = 0; c < nc; ++c) log.pressure.row(c) = column(static_cast<std::size_t>(1 + 6 * m + c));
+  for (Eigen::Index c = 0; c < nc && ns > 0; ++c) log.pressure.row(c) = column(static_cast<std::size_t>(1 + 6 * m + c));
   return log;
 }
 
