@@ -10,6 +10,7 @@ project(proprio VERSION 0.1.0 DESCRIPTION "Real-time shape and contact-force est
 option(PROPRIO_BUILD_CODEGEN "Build the offline toolchain and the proprio program" ON)
 option(PROPRIO_BUILD_TESTS "Build the tests" ON)
 option(PROPRIO_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(PROPRIO_BUILD_FUZZ "Build the libFuzzer targets of the offline readers (clang only; docs/fuzzing.md)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
