@@ -1,9 +1,12 @@
 // Meshing (gmsh), conversion to our ordering, validation and selection. Coarse sizes keep it fast.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -490,6 +493,36 @@ TEST(MeshTest, StlErrors) {
   EXPECT_NE(garbage.find("not_an_stl.stl' is neither an ASCII STL"), std::string::npos) << garbage;
   const std::string missing = error_of("no_such.stl");
   EXPECT_NE(missing.find("does not exist"), std::string::npos) << missing;
+}
+
+// A .msh file's nodes are used as they are: a NaN coordinate and a file in millimetres are refused
+// by the file's name before the model is built (they gave a NaN Jacobian and a "degenerate"
+// element of a mean volume of 1e298).
+TEST(MeshTest, MshNodesMustBeFiniteAndInMetres) {
+  std::ifstream in(std::string(PROPRIO_TEST_DATA_DIR) + "/column_tet4.msh");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.at(42), "0 0 0.02");  // the first node of the $Nodes section
+  const auto error_of = [&](const std::string& node) {
+    const std::string file = (std::filesystem::temp_directory_path() / ("proprio_mesh_test_" + std::to_string(::getpid()) + ".msh")).string();
+    std::ofstream out(file);
+    for (std::size_t i = 0; i < lines.size(); ++i) out << (i == 42 ? node : lines[i]) << "\n";
+    out.close();
+    RobotSpec r = from_file(Geometry::Kind::msh, "", ElementType::tet4, 0.0);
+    r.geometry.path = file;
+    std::string m;
+    try {
+      make_mesh(r);
+    } catch (const MeshError& e) {
+      m = e.what();
+    }
+    std::filesystem::remove(file);
+    return std::make_pair(m, file);
+  };
+  const auto [nan, file] = error_of("nan 0 0.02");
+  EXPECT_EQ(nan, "mesh file '" + file + "': the node at (nan, 0, 0.02) is not finite: every coordinate must be a finite number");
+  const auto [far, file2] = error_of("0 0 20");
+  EXPECT_EQ(far, "mesh file '" + file2 + "' spans 20 m (the largest side of its bounding box); a body must span between 0.0001 and 10 m (docs/robot-file.md, \"Limits\"); .msh coordinates are metres");
 }
 
 TEST(MeshTest, MshImportWithGroups) {

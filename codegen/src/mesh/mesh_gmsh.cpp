@@ -240,6 +240,26 @@ void build_stl(const Geometry& g) {
   gmsh::model::geo::synchronize();
 }
 
+/// A .msh file's nodes are used as they are: refuse one that is not finite, and an extent outside
+/// the robot file's limits (a file in millimetres), naming the file and the node's coordinates
+/// (gmsh's node numbers are not kept).
+void check_msh_nodes(const Mesh& mesh, const std::string& name) {
+  for (int n = 0; n < mesh.node_count(); ++n)
+    if (!mesh.nodes.col(n).allFinite()) {
+      std::ostringstream os;
+      os << "mesh file '" << name << "': the node at (" << mesh.nodes(0, n) << ", "
+         << mesh.nodes(1, n) << ", " << mesh.nodes(2, n) << ") is not finite: every coordinate must be a finite number";
+      throw MeshError(os.str());
+    }
+  const double extent = (mesh.nodes.rowwise().maxCoeff() - mesh.nodes.rowwise().minCoeff()).maxCoeff();
+  if (!(extent >= limits::length_min && extent <= limits::length_max)) {
+    std::ostringstream os;
+    os << "mesh file '" << name << "' spans " << extent << " m (the largest side of its bounding box); a body must span between "
+       << limits::length_min << " and " << limits::length_max << " m (docs/robot-file.md, \"Limits\"); .msh coordinates are metres";
+    throw MeshError(os.str());
+  }
+}
+
 void build_msh(const Geometry& g) {
   const std::string name = g.path.string();
   if (!std::filesystem::is_regular_file(g.path)) throw MeshError("mesh file '" + name + "' does not exist");
@@ -424,6 +444,7 @@ Mesh make_mesh(const RobotSpec& robot) {
         generate(robot);
       }
       mesh = extract(robot.mesh.element, what);
+      if (g.kind == Geometry::Kind::msh) check_msh_nodes(mesh, g.path.string());
     } catch (const std::string& e) {
       // gmsh's API reports errors by throwing its message; read it while gmsh still runs.
       throw MeshError(what + ": gmsh failed: " + gmsh_message(e));
