@@ -307,6 +307,6 @@ TEST(Identify, RefusesRecordsAndOptionsItCannotUse) {
             "rayleigh_stiffness)");
   bad.fixed = {{"poisson_ratio", 0.5}};
   EXPECT_EQ(error_message([&] { identify(s.robot, s.model, good, bad); }),
-            "--fix poisson_ratio=0.500000: must lie in (-1, 0.5)");
+            "--fix poisson_ratio=0.5: must lie in [-0.5, 0.49], the robot file's limits (docs/robot-file.md, \"Limits\")");
   EXPECT_EQ(error_message([] { parse_identify_stage("quasi"); }), "--stage quasi: must be static, dynamic or both");
 }

@@ -11,6 +11,7 @@
 #include <limits>
 #include <numbers>
 
+#include "io/number_text.hpp"
 #include "marker_fit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/modes.hpp"
@@ -26,16 +27,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A marker site farther than this from the body is refused by name (marker_operator()).
 constexpr double kMaxSiteDistance = 2e-3;
 
-/// The parameter names of the command line and report, and the checks on a value given for one.
-void check_value(const std::string& name, double v) {
-  const bool ok = std::isfinite(v) && (name == "youngs_modulus" || name == "density"   ? v > 0.0
-                                       : name == "poisson_ratio"                       ? v > -1.0 && v < 0.5
-                                                                                        : v >= 0.0);
-  if (!ok)
-    throw Error("--fix " + name + "=" + std::to_string(v) + ": " +
-                (name == "poisson_ratio" ? "must lie in (-1, 0.5)"
-                 : name == "youngs_modulus" || name == "density" ? "must be > 0"
-                                                                 : "must be >= 0"));
+/// A value given for parameter i (--fix) within the robot file's limits (robot.hpp, `limits`).
+void check_value(int i, const std::string& name, double v) {
+  static constexpr double lo[] = {limits::youngs_min, limits::poisson_min, limits::density_min, 0.0, 0.0};
+  static constexpr double hi[] = {limits::youngs_max, limits::poisson_max, limits::density_max, limits::rayleigh_mass_max,
+                                  limits::rayleigh_stiffness_max};
+  if (!(std::isfinite(v) && v >= lo[i] && v <= hi[i]))
+    throw Error("--fix " + name + "=" + number_text(v) + ": must lie in [" + number_text(lo[i]) + ", " +
+                number_text(hi[i]) + "], the robot file's limits (docs/robot-file.md, \"Limits\")");
 }
 
 int parameter_index(const std::string& name) {
@@ -102,7 +101,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   Theta theta = identify_detail::theta_of(prior);
   for (const auto& [name, value] : options.fixed) {
     const int i = parameter_index(name);
-    check_value(name, value);
+    check_value(i, name, value);
     fixed[static_cast<std::size_t>(i)] = true;
     theta[i] = identify_detail::logarithmic(i) ? std::log(value) : value;
   }

@@ -33,7 +33,7 @@ Material material_of(const Theta& t, Material base) {
 
 namespace {
 
-constexpr double kNuMin = -0.9, kNuMax = 0.49;
+constexpr double kNuMin = limits::poisson_min, kNuMax = limits::poisson_max;  // the robot file's
 
 /// Central-difference step of parameter i: relative for the logarithms, scaled for the others
 /// (alpha ~ 1/s, beta ~ ms for a soft robot; the floors keep a zero start differentiable).

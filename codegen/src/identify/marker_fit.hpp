@@ -85,7 +85,7 @@ struct FitResult {
   std::vector<double> marker_weight;  ///< per marker, its mean robust weight (1: inlier)
 };
 
-/// Fit theta (its free entries, within bounds: -0.9 <= nu <= 0.49, alpha, beta >= 0) and the camera
+/// Fit theta (its free entries, within the robot file's limits for nu, alpha, beta >= 0) and the camera
 /// pose to `observations` (only these; the held-out ones are not passed), starting from theta and
 /// `pose`. Throws Error if Ceres reports a failure.
 FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observations, int markers,
