@@ -1,11 +1,16 @@
-// proprio place ROBOT.yaml --count M [--candidates surface|FILE] [--case NAME] [--json]
-// IMU placement (MATH.md §7): M sites maximizing the smallest singular value of the observability
-// gramian of (A1, H U_1), worst case over the chosen contact cases (default: all).
+// proprio place ROBOT.yaml --count M [--objective observability|identification] [--candidates surface|FILE]
+//               [--case NAME] [--json]
+// IMU placement (MATH.md §7, §11): M sites maximizing the smallest singular value of the
+// observability gramian of (A1, H U_1), worst case over the chosen contact cases (default: all),
+// or, for identification, the worst pair's separation among sets meeting the rank condition.
+// Reports the chosen set's case separations (confusable_pairs) either way.
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <iostream>
 
 #include "cli.hpp"
+#include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/reduce.hpp"
 #include "proprio/codegen/sensors.hpp"
@@ -51,10 +56,15 @@ void add_place_command(CLI::App& app) {
   auto max_candidates = std::make_shared<int>(120);
   auto cases = std::make_shared<std::vector<std::string>>();
   auto json = std::make_shared<bool>(false);
+  auto objective = std::make_shared<codegen::PlacementObjective>(codegen::PlacementObjective::observability);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
   cmd->add_option("--count", *count, "number of IMUs")->required()->check(CLI::PositiveNumber);
   cmd->add_option("--candidates", *candidates, "'surface' (sampled surface nodes) or a file of x y z lines");
   cmd->add_option("--max-candidates", *max_candidates, "surface candidates to sample")->check(CLI::PositiveNumber);
+  cmd->add_option("--objective", *objective, "observability (MATH.md §7, default) or identification (MATH.md §11)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, codegen::PlacementObjective>{
+          {"observability", codegen::PlacementObjective::observability},
+          {"identification", codegen::PlacementObjective::identification}}));
   cmd->add_option("--case", *cases, "contact case to place for (repeatable; default: all)");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
@@ -65,12 +75,29 @@ void add_place_command(CLI::App& app) {
     options.compute_errors = false;
     show_progress("reducing " + robot.name);
     const codegen::ReductionResult reduced = codegen::reduce_robot(model, options);
+    // Static responses K^-1 A_e f0 at the generator's force scale in the most compliant direction
+    // (docs/codegen.md), for the case separations of MATH.md §11.
+    const codegen::DefaultNoise noise;
+    const auto Kf = model.K_factor();
+    const double displacement = noise.force_scale_fraction * codegen::robot_length(model);
     std::vector<codegen::PlacementCase> placement_cases;
-    for (const auto& m : reduced.models) placement_cases.push_back({m.U1, codegen::discretize(m).A1});
+    std::vector<std::string> names;
+    for (const auto& m : reduced.models) {
+      const Eigen::MatrixXd Phi = Kf->solve(Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(model.contact_index(m.name))].A_e));
+      const Eigen::VectorXd f0 = codegen::static_force_scales(model, Phi, displacement, "contact case '" + m.name + "'");
+      placement_cases.push_back({m.U1, codegen::discretize(m).A1, Phi * f0.minCoeff()});
+      names.push_back(m.name);
+    }
     const auto sites = *candidates == "surface" ? codegen::surface_candidates(model, *max_candidates)
                                                 : read_candidates(*candidates);
     show_progress("placing " + std::to_string(*count) + " IMUs among " + std::to_string(sites.size()) + " candidates");
-    const codegen::Placement placed = codegen::place_imus(model, placement_cases, *count, sites);
+    const codegen::Placement placed = codegen::place_imus(model, placement_cases, *count, sites, true, *objective,
+                                                          noise.orientation_std_rad);
+    const codegen::SparseMatrix H = codegen::imu_measurement_matrix(model, placed.plates);
+    std::vector<Eigen::MatrixXd> responses;
+    for (const auto& c : placement_cases) responses.push_back(H * c.static_response);
+    const auto separations = codegen::case_separations(
+        responses, codegen::plate_noise_variances(placed.plates, noise.orientation_std_rad).asDiagonal().toDenseMatrix());
     show_progress("");
     nlohmann::json alternatives = nlohmann::json::array();
     for (const auto& [alt, sigma] : placed.alternatives)
@@ -83,9 +110,12 @@ void add_place_command(CLI::App& app) {
       observability.push_back({{"case", m.name}, {"r", m.r}, {"hu1_rank", rep.hu1_rank},
                                {"observable", rep.observable()}, {"summary", rep.describe()}});
     }
-    const nlohmann::json out = {{"robot", robot.name}, {"sites", sites_json(placed.sites)},
-                                {"sigma_min", placed.sigma_min}, {"alternatives", alternatives},
-                                {"candidates", sites.size()}, {"observability", observability}};
+    nlohmann::json out = {{"robot", robot.name},
+                          {"objective", *objective == codegen::PlacementObjective::identification ? "identification" : "observability"},
+                          {"sites", sites_json(placed.sites)}, {"sigma_min", placed.sigma_min},
+                          {"rank_condition", placed.rank_condition}, {"alternatives", alternatives},
+                          {"candidates", sites.size()}, {"observability", observability}};
+    out.update(nlohmann::json::parse(codegen::separations_json(separations, names)));
     if (*json) {
       std::cout << out.dump(2) << "\n";
       return;
@@ -93,6 +123,12 @@ void add_place_command(CLI::App& app) {
     std::cout << robot.name << ": " << *count << " IMUs, sigma_min " << placed.sigma_min << "\n";
     for (const auto& s : placed.sites) std::cout << "  at " << s.transpose() << "\n";
     for (const auto& o : observability) std::cout << "  " << o["case"].get<std::string>() << ": " << o["summary"].get<std::string>() << "\n";
+    if (!separations.empty()) {
+      const auto& w = separations.front();
+      std::cout << "  worst pair " << names[static_cast<std::size_t>(w.a)] << " / " << names[static_cast<std::size_t>(w.b)]
+                << ": separation " << w.separation << " (MATH.md §11; below " << codegen::kConfusableSeparation
+                << " the pair is confusable), " << out["confusable_pairs"].size() << " confusable pair(s)\n";
+    }
   });
 }
 

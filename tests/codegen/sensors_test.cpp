@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 #include <random>
 
+#include "proprio/codegen/distinguishability.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/imu_synthesis.hpp"
 #include "proprio/codegen/mesh.hpp"
@@ -16,18 +17,20 @@ namespace {
 
 using namespace proprio::codegen;
 
-// A coarse clamped cantilever, 0.01 x 0.01 x 0.1 m, with a tip contact case.
-const FemModel& bar() {
-  static const FemModel model = [] {
-    const RobotSpec robot = parse_robot(R"(name: sensor_bar
+// A coarse clamped cantilever, 0.01 x 0.01 x 0.1 m, with the contact cases `contacts`.
+FemModel cantilever(const std::string& contacts) {
+  const RobotSpec robot = parse_robot(R"(name: sensor_bar
 geometry: {kind: box, size: [0.01, 0.01, 0.1]}
 mesh: {element: tet10, size: 0.005}
 material: {youngs_modulus: 1.0e6, poisson_ratio: 0.3, density: 1000, rayleigh: {mass: 2.0, stiffness: 0.001}}
 fixed: [{plane: {point: [0, 0, 0], normal: [0, 0, 1]}}]
-contacts: [{name: tip, region: {plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}}}]
-)");
-    return assemble(robot, make_mesh(robot));
-  }();
+contacts: )" + contacts + "\n");
+  return assemble(robot, make_mesh(robot));
+}
+
+// The cantilever with a tip contact case.
+const FemModel& bar() {
+  static const FemModel model = cantilever("[{name: tip, region: {plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}}}]");
   return model;
 }
 
@@ -40,6 +43,71 @@ const ReducedModel& bar_reduced() {
     return reduce_robot(bar(), options).models.at(0);
   }();
   return reduced;
+}
+
+// The cantilever loaded on four segments of 25 mm along its length (seg0 at the clamp).
+const FemModel& segmented_bar() {
+  static const FemModel model = cantilever("[{segments: {axis: z, from: 0.0, to: 0.1, count: 4, prefix: seg}}]");
+  return model;
+}
+
+// K^-1 A_e f0 of each segment (f0: 5 % of the length at the farthest node in the most compliant direction).
+std::vector<Eigen::MatrixXd> segment_static_responses() {
+  const FemModel& m = segmented_bar();
+  std::vector<Eigen::MatrixXd> out;
+  for (const auto& c : m.contacts) {
+    const Eigen::MatrixXd Phi = m.K_factor()->solve(Eigen::MatrixXd(c.A_e));
+    out.push_back(Phi * static_force_scales(m, Phi, 0.05 * robot_length(m), c.name).minCoeff());
+  }
+  return out;
+}
+
+std::vector<CaseSeparation> separations_with(const std::vector<ImuPlate>& plates) {
+  const SparseMatrix H = imu_measurement_matrix(segmented_bar(), plates);
+  std::vector<Eigen::MatrixXd> responses;
+  for (const auto& S : segment_static_responses()) responses.push_back(H * S);
+  return case_separations(responses, plate_noise_variances(plates, 0.0087).asDiagonal().toDenseMatrix());
+}
+
+// A pair below one noise sigma for a force of the f0 scale is confusable (kConfusableSeparation).
+constexpr double kSeparated = 1.0;
+
+double separation_of(const std::vector<CaseSeparation>& pairs, int a, int b) {
+  for (const auto& p : pairs)
+    if (p.a == a && p.b == b) return p.separation;
+  ADD_FAILURE() << "no pair " << a << ", " << b;
+  return 0.0;
+}
+
+TEST(CaseSeparations, IdenticalOrScaledResponsesScoreZero) {
+  const ImuPlate tip = make_plate(segmented_bar(), "tip", {0.005, 0.0, 0.095});
+  const SparseMatrix H = imu_measurement_matrix(segmented_bar(), {tip});
+  const Eigen::MatrixXd S = H * segment_static_responses()[3];
+  const Eigen::MatrixXd R = plate_noise_variances({tip}, 0.0087).asDiagonal().toDenseMatrix();
+  const auto pairs = case_separations({S, S, 3.0 * S}, R);
+  ASSERT_EQ(pairs.size(), 3u);
+  const double own = (R.diagonal().cwiseSqrt().cwiseInverse().asDiagonal() * S).norm();  // whitened size
+  for (const auto& p : pairs) {
+    EXPECT_LT(p.separation, 1e-9 * own) << p.a << " / " << p.b;
+    EXPECT_LT(p.principal_angle_rad, 1e-6);
+  }
+}
+
+// MATH.md §11: loads proximal to every IMU turn all plates alike (scale only); an IMU between
+// the two segments (z = 25 mm, seg0 | seg1) tells them apart, one within seg0 clearly.
+TEST(CaseSeparations, AnImuBetweenTwoSegmentsSeparatesThem) {
+  const FemModel& m = segmented_bar();
+  const ImuPlate tip = make_plate(m, "tip", {0.005, 0.0, 0.095});
+  const auto beyond = separations_with({make_plate(m, "a", {0.005, 0.0, 0.07}), tip});
+  const auto between = separations_with({make_plate(m, "a", {0.005, 0.0, 0.025}), tip});
+  const auto within = separations_with({make_plate(m, "a", {0.005, 0.0, 0.0125}), tip});
+  ASSERT_EQ(beyond.size(), 6u);
+  EXPECT_GT(separation_of(between, 0, 1), 20.0 * separation_of(beyond, 0, 1));
+  EXPECT_GT(separation_of(within, 0, 1), kSeparated);
+  EXPECT_LT(separation_of(beyond, 0, 1), 0.05 * kSeparated);
+  for (std::size_t k = 1; k < beyond.size(); ++k) EXPECT_LE(beyond[k - 1].separation, beyond[k].separation);  // worst first
+  EXPECT_THROW(case_separations({Eigen::MatrixXd::Ones(6, 3)}, Eigen::MatrixXd::Identity(5, 5)), Error);
+  EXPECT_THROW(case_separations({Eigen::MatrixXd::Ones(6, 3)}, -Eigen::MatrixXd::Identity(6, 6)), Error);
 }
 
 TEST(ImuPlate, ThreeNonCollinearUnclampedSurfaceNodesNearTheSite) {
@@ -199,7 +267,7 @@ TEST(Placement, BeatsRandomPlacementsAndIsObservable) {
   const FemModel& m = bar();
   const ReducedModel& red = bar_reduced();
   const auto d = discretize(red);
-  const std::vector<PlacementCase> cases = {{red.U1, d.A1}};
+  const std::vector<PlacementCase> cases = {{red.U1, d.A1, {}}};
   const auto candidates = surface_candidates(m, 60);
   ASSERT_EQ(candidates.size(), 60u);
   const Placement placed = place_imus(m, cases, 2, candidates);
@@ -222,9 +290,35 @@ TEST(Placement, BeatsRandomPlacementsAndIsObservable) {
   EXPECT_LE(placed.alternatives.front().second, placed.sigma_min);
 }
 
+// Placement for identification (MATH.md §11) keeps the rank condition and improves the worst
+// pair over the observability placement; every subset of 30 candidates is scored (435 pairs).
+TEST(Placement, ForIdentificationImprovesTheWorstPairAndKeepsTheRankCondition) {
+  const FemModel& m = segmented_bar();
+  RobotReductionOptions options;
+  options.reduction.max_order = 6;
+  options.compute_errors = false;
+  const ReductionResult reduced = reduce_robot(m, options);
+  const std::vector<Eigen::MatrixXd> responses = segment_static_responses();
+  std::vector<PlacementCase> cases;
+  for (std::size_t k = 0; k < reduced.models.size(); ++k)
+    cases.push_back({reduced.models[k].U1, discretize(reduced.models[k]).A1, responses[k]});
+  const auto candidates = surface_candidates(m, 30);
+  const Placement observability = place_imus(m, cases, 2, candidates);
+  const Placement identification = place_imus(m, cases, 2, candidates, true, PlacementObjective::identification, 0.0087);
+  EXPECT_TRUE(identification.rank_condition);
+  const double before = separations_with(observability.plates).front().separation;
+  const double after = separations_with(identification.plates).front().separation;
+  EXPECT_NEAR(identification.worst_separation, after, 1e-9 * after);
+  EXPECT_GT(after, 1.5 * before) << "observability placement's worst pair " << before;
+  EXPECT_THROW(place_imus(m, cases, 2, candidates, true, PlacementObjective::identification, 0.0), Error);
+  std::vector<PlacementCase> without = cases;
+  without[0].static_response.resize(0, 0);
+  EXPECT_THROW(place_imus(m, without, 2, candidates, true, PlacementObjective::identification, 0.0087), Error);
+}
+
 TEST(Placement, BadRequestsAreClearErrors) {
   const ReducedModel& red = bar_reduced();
-  const std::vector<PlacementCase> cases = {{red.U1, discretize(red).A1}};
+  const std::vector<PlacementCase> cases = {{red.U1, discretize(red).A1, {}}};
   EXPECT_THROW(place_imus(bar(), cases, 0, surface_candidates(bar(), 10)), Error);
   EXPECT_THROW(place_imus(bar(), cases, 3, {Eigen::Vector3d(0.005, 0.01, 0.05)}), Error);
   EXPECT_THROW(place_imus(bar(), {}, 1, surface_candidates(bar(), 10)), Error);
@@ -251,7 +345,7 @@ TEST(PlacementOnBuiltInRobotLong, PneuNetPlacementBeatsItsFileSitesAndRandomSite
   options.compute_errors = false;
   const ReducedModel red = reduce_robot(model, options).models.at(0);
   const ReducedDiscreteModel d = discretize(red);
-  const std::vector<PlacementCase> cases = {{red.U1, d.A1}};
+  const std::vector<PlacementCase> cases = {{red.U1, d.A1, {}}};
   const int count = static_cast<int>(robot.sensors.imus.size());
   ASSERT_EQ(count, 3);
   const std::vector<Eigen::Vector3d> candidates = surface_candidates(model, 40);  // 9,880 triples: exhaustive

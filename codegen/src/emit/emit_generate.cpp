@@ -37,15 +37,6 @@ void require_finite(const Eigen::MatrixXd& m, const std::string& what) {
   if (!m.allFinite()) throw GenerateError(what + " has non-finite entries; nothing was generated");
 }
 
-// Largest distance of a node from the clamped nodes' centroid: the robot's length L.
-double robot_length(const FemModel& model) {
-  const auto& X = model.mesh.nodes;
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (int n : model.clamped_nodes) c += X.col(n);
-  if (!model.clamped_nodes.empty()) c /= static_cast<double>(model.clamped_nodes.size());
-  return (X.colwise() - c).colwise().norm().maxCoeff();
-}
-
 // Output nodes: each IMU's plate nodes (i, j, k), then per contact case the free node nearest
 // the centroid of its group's nodes ("<case>.centre"; ties to the lower index).
 std::vector<OutputNode> choose_outputs(const FemModel& model, const std::vector<ImuPlate>& plates) {
@@ -88,20 +79,7 @@ void estimator_defaults(const GeneratedRobot& g, const FemModel& model, const Ge
   const Eigen::Index r = m.r, q = m.force_inputs;
   const DefaultNoise& dn = o.noise;
   // Force scale f0_k: moves the farthest-moving node by force_scale_fraction * L.
-  c.force_scale.resize(q);
-  for (Eigen::Index k = 0; k < q; ++k) {
-    double dmax = 0.0;
-    for (int node = 0; node < model.mesh.node_count(); ++node) {
-      Eigen::Vector3d u = Eigen::Vector3d::Zero();
-      for (int a = 0; a < 3; ++a) {
-        const int f = model.free_of_global[static_cast<std::size_t>(3 * node + a)];
-        if (f >= 0) u(a) = c.Phi(f, k);
-      }
-      dmax = std::max(dmax, u.norm());
-    }
-    if (!(dmax > 0.0)) throw GenerateError("contact case '" + m.name + "': force component " + std::to_string(k) + " moves no node (K^-1 A_e column is zero)");
-    c.force_scale(k) = dn.force_scale_fraction * g.length / dmax;
-  }
+  c.force_scale = static_force_scales(model, c.Phi, dn.force_scale_fraction * g.length, "contact case '" + m.name + "'");
   const dense_algebra::Cholesky kr(m.Kr);
   if (!kr.ok()) throw GenerateError("contact case '" + m.name + "': Kr is not positive definite");
   const Eigen::MatrixXd S = kr.solve(m.Br_f) * c.force_scale.asDiagonal();  // static responses, r x q
@@ -117,11 +95,8 @@ void estimator_defaults(const GeneratedRobot& g, const FemModel& model, const Ge
   // R: per IMU, sigma_theta * plate size on displacements, sigma_omega * plate size on rates;
   // rows as in include/proprio/sensors.hpp: [velocities of all IMUs; displacements of all IMUs].
   const Eigen::Index m6 = c.HU1.rows();
-  Eigen::VectorXd rd(m6), rv(m6);
-  for (std::size_t i = 0; i < g.plates.size(); ++i) {
-    rd.segment<6>(static_cast<Eigen::Index>(6 * i)).setConstant(std::pow(dn.orientation_std_rad * g.plates[i].size(), 2));
-    rv.segment<6>(static_cast<Eigen::Index>(6 * i)).setConstant(std::pow(dn.rate_std_rad_s * g.plates[i].size(), 2));
-  }
+  const Eigen::VectorXd rd = plate_noise_variances(g.plates, dn.orientation_std_rad);
+  const Eigen::VectorXd rv = plate_noise_variances(g.plates, dn.rate_std_rad_s);
   c.R_diagonal.resize(g.rates ? 2 * m6 : m6);
   if (g.rates) c.R_diagonal << rv, rd;
   else c.R_diagonal = rd;
@@ -234,7 +209,7 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
   if (robot.sensors.place) {
     report(options, "placing " + std::to_string(*robot.sensors.place) + " IMUs", 0.0);
     std::vector<PlacementCase> pc;
-    for (std::size_t i = 0; i < reduced.models.size(); ++i) pc.push_back({reduced.models[i].U1, discrete[i].A1});
+    for (std::size_t i = 0; i < reduced.models.size(); ++i) pc.push_back({reduced.models[i].U1, discrete[i].A1, {}});
     const Placement placement = place_imus(model, pc, *robot.sensors.place, surface_candidates(model), g.rates);
     g.plates = placement.plates;
     g.placed = true;
@@ -276,6 +251,10 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
       require_finite(*mm, "case '" + c.model.name + "'");
     g.cases.push_back(std::move(c));
   }
+  // Which cases the sensor set tells apart (MATH.md §11), at the default noise's displacement rows.
+  std::vector<Eigen::MatrixXd> responses;
+  for (const auto& c : g.cases) responses.push_back(c.static_response * c.force_scale.minCoeff());
+  g.separations = case_separations(responses, plate_noise_variances(g.plates, g.noise.orientation_std_rad).asDiagonal().toDenseMatrix());
   if (!unobservable.empty() && !options.allow_unobservable) {
     std::ostringstream s;
     s << "unobservable sensor configuration (MATH.md §7): " << unobservable << ". Robot '" << robot.name << "' has "

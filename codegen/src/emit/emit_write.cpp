@@ -397,6 +397,19 @@ constexpr StrategyInfo kStrategies[] = {
     {"MomentumObserver", "proprio/strategies/momentum_observer.hpp", true},
 };
 
+nlohmann::json separations_object(const std::vector<CaseSeparation>& separations,
+                                  const std::vector<std::string>& names) {
+  using nlohmann::json;
+  json confusable = json::array(), all = json::array();
+  for (const CaseSeparation& p : separations) {
+    const std::string& a = names.at(static_cast<std::size_t>(p.a));
+    const std::string& b = names.at(static_cast<std::size_t>(p.b));
+    all.push_back({{"a", a}, {"b", b}, {"separation", p.separation}, {"principal_angle_rad", p.principal_angle_rad}});
+    if (p.separation < kConfusableSeparation) confusable.push_back({{"a", a}, {"b", b}, {"separation", p.separation}});
+  }
+  return {{"confusable_pairs", confusable}, {"case_separations", all}};
+}
+
 }  // namespace
 
 EstimatorInstance parse_estimator_instance(const std::string& text) {
@@ -529,7 +542,14 @@ std::string generation_report_json(const GeneratedRobot& g, int indent) {
     }
     j["cases"].push_back(std::move(k));
   }
+  std::vector<std::string> names;
+  for (const auto& c : g.cases) names.push_back(c.model.name);
+  j.update(separations_object(g.separations, names));
   return j.dump(indent);
+}
+
+std::string separations_json(const std::vector<CaseSeparation>& separations, const std::vector<std::string>& case_names) {
+  return separations_object(separations, case_names).dump();
 }
 
 }  // namespace proprio::codegen

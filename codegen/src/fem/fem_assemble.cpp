@@ -294,4 +294,35 @@ SparseMatrix FemModel::input_matrix(int contact_case) const {
   return B;
 }
 
+double robot_length(const FemModel& model) {
+  const auto& X = model.mesh.nodes;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int n : model.clamped_nodes) c += X.col(n);
+  if (!model.clamped_nodes.empty()) c /= static_cast<double>(model.clamped_nodes.size());
+  return (X.colwise() - c).colwise().norm().maxCoeff();
+}
+
+Eigen::VectorXd static_force_scales(const FemModel& model, const Eigen::MatrixXd& Phi, double displacement,
+                                    const std::string& what) {
+  if (Phi.rows() != model.n())
+    throw ModelError(what + ": a static response needs n = " + std::to_string(model.n()) + " rows, got " +
+                     std::to_string(Phi.rows()));
+  Eigen::VectorXd f0(Phi.cols());
+  for (Eigen::Index k = 0; k < Phi.cols(); ++k) {
+    double dmax = 0.0;
+    for (int node = 0; node < model.mesh.node_count(); ++node) {
+      Eigen::Vector3d u = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 3; ++a) {
+        const int f = model.free_of_global[static_cast<std::size_t>(3 * node + a)];
+        if (f >= 0) u(a) = Phi(f, k);
+      }
+      dmax = std::max(dmax, u.norm());
+    }
+    if (!(dmax > 0.0))
+      throw ModelError(what + ": force component " + std::to_string(k) + " moves no node (K^-1 A_e column is zero)");
+    f0(k) = displacement / dmax;
+  }
+  return f0;
+}
+
 }  // namespace proprio::codegen

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "linalg/dense_algebra.hpp"
+#include "proprio/codegen/distinguishability.hpp"
 #include "geometry_detail.hpp"
 #include "proprio/codegen/error.hpp"
 
@@ -54,7 +55,30 @@ bool better(const Score& a, const Score& b, double scale) {
   return a.logdet > b.logdet + 1e-12;
 }
 
+// A candidate set's score: the observability criterion, and for identification first the
+// number of cases meeting the rank condition and the worst pair's separation (MATH.md §11).
+struct SetScore {
+  int rank_ok = 0;
+  double worst = 0.0;
+  Score obs;
+};
+
+bool better_set(const SetScore& a, const SetScore& b, double scale, bool identification) {
+  if (identification) {
+    if (a.rank_ok != b.rank_ok) return a.rank_ok > b.rank_ok;
+    if (std::abs(a.worst - b.worst) > 1e-9 * std::max({1.0, a.worst, b.worst})) return a.worst > b.worst;
+  }
+  return better(a.obs, b.obs, scale);
+}
+
 }  // namespace
+
+Eigen::VectorXd plate_noise_variances(const std::vector<ImuPlate>& plates, double sigma) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(6 * plates.size()));
+  for (std::size_t i = 0; i < plates.size(); ++i)
+    v.segment<6>(static_cast<Eigen::Index>(6 * i)).setConstant(std::pow(sigma * plates[i].size(), 2));
+  return v;
+}
 
 ImuPlate make_plate(const FemModel& model, const std::string& name, const Eigen::Vector3d& site) {
   std::vector<int> candidates = boundary_nodes(model);
@@ -274,17 +298,29 @@ double placement_sigma_min(const FemModel& model, const PlacementCase& c, const 
 }
 
 Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& cases, int count,
-                     const std::vector<Eigen::Vector3d>& candidates, bool with_rates) {
+                     const std::vector<Eigen::Vector3d>& candidates, bool with_rates, PlacementObjective objective,
+                     double orientation_std_rad) {
   if (count < 1) throw Error("placement: the number of IMUs must be at least 1, got " + std::to_string(count));
   if (cases.empty()) throw Error("placement: no contact case given");
   for (const auto& c : cases)
     if (c.U1.rows() != model.n() || c.A1.rows() != 2 * c.U1.cols())
       throw Error("placement: each case needs U_1 with n = " + std::to_string(model.n()) +
                   " rows and A1 of size 2r x 2r");
+  const bool identification = objective == PlacementObjective::identification;
+  if (identification) {
+    if (!(orientation_std_rad > 0.0) || !std::isfinite(orientation_std_rad))
+      throw Error("placement for identification: the orientation noise must be positive and finite");
+    for (const auto& c : cases)
+      if (c.static_response.rows() != model.n() || c.static_response.cols() == 0)
+        throw Error("placement for identification: each case needs its static response K^-1 A_e diag(f0) (n x q)");
+  }
   // One plate per candidate and one gramian per (candidate, case); the gramian of a set of IMUs
-  // is the sum of theirs because Cz^T Cz is a sum over IMUs.
+  // is the sum of theirs because Cz^T Cz is a sum over IMUs. For identification also each
+  // candidate's rows of H U_1 and of the whitened static response: a set's are the stacked rows.
   std::vector<ImuPlate> plates;
-  std::vector<std::vector<Eigen::MatrixXd>> grams;  // [candidate][case]
+  std::vector<std::vector<Eigen::MatrixXd>> grams;     // [candidate][case]
+  std::vector<std::vector<Eigen::MatrixXd>> hu1;       // [candidate][case], 6 x r
+  std::vector<std::vector<Eigen::MatrixXd>> whitened;  // [candidate][case], 6 x q
   std::set<std::array<int, 3>> seen;
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     ImuPlate plate;
@@ -295,9 +331,17 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
     }
     if (!seen.insert(plate.nodes).second) continue;  // same plate as an earlier candidate
     const SparseMatrix H = imu_measurement_matrix(model, {plate});
-    std::vector<Eigen::MatrixXd> per_case;
-    for (const auto& k : cases) per_case.push_back(observability_gramian(k.A1, H * k.U1, with_rates));
+    std::vector<Eigen::MatrixXd> per_case, h_case, w_case;
+    for (const auto& k : cases) {
+      const Eigen::MatrixXd hu = H * k.U1;
+      per_case.push_back(observability_gramian(k.A1, hu, with_rates));
+      if (!identification) continue;
+      h_case.push_back(hu);
+      w_case.push_back(H * k.static_response / (orientation_std_rad * plate.size()));
+    }
     grams.push_back(std::move(per_case));
+    hu1.push_back(std::move(h_case));
+    whitened.push_back(std::move(w_case));
     plates.push_back(std::move(plate));
   }
   const int N = static_cast<int>(plates.size());
@@ -316,18 +360,33 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
     for (std::size_t k = 0; k < cases.size(); ++k) scale = std::max(scale, norm[k] * g[k].trace());
 
   auto evaluate = [&](const std::vector<int>& set) {
-    Score worst{std::numeric_limits<double>::infinity(), 0.0};
+    SetScore worst{0, 0.0, {std::numeric_limits<double>::infinity(), 0.0}};
     for (std::size_t k = 0; k < cases.size(); ++k) {
       Eigen::MatrixXd W = Eigen::MatrixXd::Zero(cases[k].A1.rows(), cases[k].A1.cols());
       for (int i : set) W += grams[i][k];
       const Score s = score(norm[k] * W);
-      worst.sigma_min = std::min(worst.sigma_min, s.sigma_min);
-      worst.logdet += s.logdet;
+      worst.obs.sigma_min = std::min(worst.obs.sigma_min, s.sigma_min);
+      worst.obs.logdet += s.logdet;
     }
+    if (!identification) return worst;
+    auto stack = [&](const std::vector<std::vector<Eigen::MatrixXd>>& blocks, std::size_t k) {
+      Eigen::MatrixXd out(static_cast<Eigen::Index>(6 * set.size()), blocks[static_cast<std::size_t>(set[0])][k].cols());
+      for (std::size_t t = 0; t < set.size(); ++t) out.middleRows(static_cast<Eigen::Index>(6 * t), 6) = blocks[static_cast<std::size_t>(set[t])][k];
+      return out;
+    };
+    std::vector<Eigen::MatrixXd> responses;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      const Eigen::MatrixXd h = stack(hu1, k);
+      if (numerical_rank(dense_algebra::jacobi_svd(h).values, 1e-9) == h.cols()) ++worst.rank_ok;
+      responses.push_back(stack(whitened, k));
+    }
+    const auto pairs = whitened_case_separations(responses);
+    worst.worst = pairs.empty() ? 0.0 : pairs.front().separation;
     return worst;
   };
-  std::vector<std::pair<std::vector<int>, Score>> visited;
-  auto remember = [&](std::vector<int> set, const Score& s) {
+  auto set_better = [&](const SetScore& a, const SetScore& b) { return better_set(a, b, scale, identification); };
+  std::vector<std::pair<std::vector<int>, SetScore>> visited;
+  auto remember = [&](std::vector<int> set, const SetScore& s) {
     std::sort(set.begin(), set.end());
     for (const auto& v : visited)
       if (v.first == set) return;
@@ -335,7 +394,7 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
   };
 
   std::vector<int> chosen;
-  Score best{};
+  SetScore best{};
   double subsets = 1.0;
   for (int i = 0; i < count; ++i) subsets *= static_cast<double>(N - i) / (i + 1);
   if (subsets <= 30000.0) {
@@ -343,9 +402,9 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
     std::iota(idx.begin(), idx.end(), 0);
     bool first = true;
     while (true) {
-      const Score s = evaluate(idx);
+      const SetScore s = evaluate(idx);
       remember(idx, s);
-      if (first || better(s, best, scale)) {
+      if (first || set_better(s, best)) {
         best = s;
         chosen = idx;
         first = false;
@@ -359,13 +418,13 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
   } else {
     for (int step = 0; step < count; ++step) {
       int arg = -1;
-      Score s_best{};
+      SetScore s_best{};
       for (int c = 0; c < N; ++c) {
         if (std::find(chosen.begin(), chosen.end(), c) != chosen.end()) continue;
         std::vector<int> trial = chosen;
         trial.push_back(c);
-        const Score s = evaluate(trial);
-        if (arg < 0 || better(s, s_best, scale)) {
+        const SetScore s = evaluate(trial);
+        if (arg < 0 || set_better(s, s_best)) {
           arg = c;
           s_best = s;
         }
@@ -381,9 +440,9 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
           if (std::find(chosen.begin(), chosen.end(), c) != chosen.end()) continue;
           std::vector<int> trial = chosen;
           trial[pos] = c;
-          const Score s = evaluate(trial);
+          const SetScore s = evaluate(trial);
           remember(trial, s);
-          if (better(s, best, scale)) {
+          if (set_better(s, best)) {
             chosen = trial;
             best = s;
             improved = true;
@@ -394,19 +453,24 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
 
   std::sort(chosen.begin(), chosen.end());
   Placement out;
-  out.sigma_min = best.sigma_min;
+  out.sigma_min = best.obs.sigma_min;
+  out.worst_separation = best.worst;
   for (int i : chosen) {
     out.plates.push_back(plates[i]);
     out.sites.push_back(plates[i].site);
   }
   for (std::size_t m = 0; m < out.plates.size(); ++m) out.plates[m].name = "imu" + std::to_string(m);
+  const SparseMatrix H = imu_measurement_matrix(model, out.plates);
+  out.rank_condition = std::all_of(cases.begin(), cases.end(), [&](const PlacementCase& c) {
+    return numerical_rank(dense_algebra::jacobi_svd(H * c.U1).values, 1e-9) == c.U1.cols();
+  });
   std::sort(visited.begin(), visited.end(),
-            [&](const auto& a, const auto& b) { return better(a.second, b.second, scale); });
+            [&](const auto& a, const auto& b) { return set_better(a.second, b.second); });
   for (const auto& [set, s] : visited) {
     if (set == chosen) continue;
     std::vector<Eigen::Vector3d> sites;
     for (int i : set) sites.push_back(plates[i].site);
-    out.alternatives.emplace_back(std::move(sites), s.sigma_min);
+    out.alternatives.emplace_back(std::move(sites), s.obs.sigma_min);
     if (out.alternatives.size() == 5) break;
   }
   return out;

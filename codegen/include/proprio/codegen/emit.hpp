@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "proprio/codegen/distinguishability.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/fem.hpp"
 #include "proprio/codegen/reduce.hpp"
@@ -122,6 +123,9 @@ struct GeneratedRobot {
   double placement_sigma_min = 0.0;
   std::vector<OutputNode> outputs;
   std::vector<GeneratedCase> cases;
+  /// Every pair of cases (indices into `cases`), worst first: how well the sensor set tells them
+  /// apart at the default noise's displacement rows (case_separations(), MATH.md §11).
+  std::vector<CaseSeparation> separations;
   /// transfer[j][i] = T_ji = (U_j^T M U_j)^-1 U_j^T M U_i (r_j x r_i), MATH.md §8.
   std::vector<std::vector<Eigen::MatrixXd>> transfer;
   Eigen::Matrix3Xd nodes;            ///< mesh node coordinates (for full/mesh.hpp)
@@ -199,8 +203,18 @@ struct WrittenFiles {
 /// with the folder and renamed right after the swap.
 WrittenFiles write_files(const std::vector<EmittedFile>& files, const std::string& robot, const std::filesystem::path& out_dir);
 
-/// `proprio generate --json`: robot, source, per case r, observability, gains' status.
+/// `proprio generate --json`: robot, source, per case r, observability, gains' status, and the
+/// case separations (separations_json()).
 std::string generation_report_json(const GeneratedRobot& robot, int indent = 2);
+
+/// A separation below which two cases are confusable: a force of the f0 scale in one case is
+/// explained by some force in the other to within one sample's noise (MATH.md §11).
+inline constexpr double kConfusableSeparation = 1.0;
+
+/// JSON object text of `proprio place` and `proprio generate --json`'s separations, cases by
+/// `case_names`: "confusable_pairs" [{a, b, separation}] (separation < kConfusableSeparation)
+/// and "case_separations" (every pair, worst first, with its principal angle).
+std::string separations_json(const std::vector<CaseSeparation>& separations, const std::vector<std::string>& case_names);
 
 /// FNV-1a, 64 bit, of a byte string (the source hash of the banner).
 std::uint64_t fnv1a64(std::string_view bytes);

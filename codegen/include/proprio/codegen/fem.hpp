@@ -90,6 +90,18 @@ FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
 FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out = nullptr,
                     const std::function<void(const std::string&)>& stage = {});
 
+/// The robot's length L: the largest distance of a node from the clamped nodes' centroid (the
+/// origin when nothing is clamped). The scale of DefaultNoise's force f0 (docs/codegen.md).
+double robot_length(const FemModel& model);
+
+/// Force scale f0_k of each column k of a static response Phi = K^-1 A_e (n x q, free dofs):
+/// f0_k = displacement / max_node |Phi_node,k|, the force that moves the farthest-moving node by
+/// `displacement` (m). Both the generator's default noise and the distinguishability of contact
+/// cases (MATH.md §11) measure forces in these units. Throws ModelError naming `what` and the
+/// column if a column moves no node.
+Eigen::VectorXd static_force_scales(const FemModel& model, const Eigen::MatrixXd& Phi, double displacement,
+                                    const std::string& what);
+
 /// Sparse 3 x n interpolation operator giving the displacement at a point from the free dofs
 /// (shape functions of the element containing the point, found through the inverse of its
 /// isoparametric map, so curved tet10 work too). A point outside every element but within

@@ -83,25 +83,45 @@ ObservabilityReport analyze_observability(const Eigen::MatrixXd& hu1, const Eige
 Eigen::MatrixXd observability_gramian(const Eigen::MatrixXd& A1, const Eigen::MatrixXd& hu1,
                                       bool with_rates = true);
 
-/// IMU placement (MATH.md §7): choose `count` sites among `candidates` maximizing the smallest
-/// singular value of the observability gramian of (A1, H U_1). With several contact cases the
-/// criterion is the worst case: each case's gramians are normalised by the trace of that case's
-/// gramian with every candidate, and a set scores the minimum over cases. Search: all subsets
-/// when there are at most 30,000, else greedy followed by pairwise swaps.
+/// Noise variances of the 6 rows per IMU of H (6m): (sigma * plate size)^2 on each of an
+/// IMU's rows, sigma an orientation (rad) or rate (rad/s) standard deviation (MATH.md §6). The
+/// generator's default R (docs/codegen.md) and the distinguishability of cases use it.
+Eigen::VectorXd plate_noise_variances(const std::vector<ImuPlate>& plates, double sigma);
+
+/// What placement maximizes. `observability` (MATH.md §7): the smallest singular value of the
+/// observability gramian of (A1, H U_1), worst case. `identification` (MATH.md §11): among sets
+/// meeting the rank condition rank(H U_1) = r for every case, the worst pair's separation
+/// (case_separations()); the gramian criterion breaks ties and ranks sets that do not meet it.
+enum class PlacementObjective { observability, identification };
+
+/// IMU placement (MATH.md §7, §11): choose `count` sites among `candidates` for `objective`.
+/// Observability with several contact cases: each case's gramians are normalised by the trace
+/// of that case's gramian with every candidate, and a set scores the minimum over cases.
+/// Identification needs every case's `static_response` (K^-1 A_e f0, case_separations())
+/// and the orientation noise `orientation_std_rad` of the displacement rows
+/// (plate_noise_variances()). Search: all subsets when there are at most 30,000, else greedy
+/// followed by pairwise swaps. Throws Error for a count below 1, fewer distinct candidate plates
+/// than `count`, or identification without the static responses or a positive noise.
 struct PlacementCase {
   Eigen::MatrixXd U1;  ///< n x r
   Eigen::MatrixXd A1;  ///< 2r x 2r
+  /// n x q: K^-1 A_e f0, the case's scaled static response (identification only).
+  Eigen::MatrixXd static_response;
 };
 struct Placement {
   std::vector<Eigen::Vector3d> sites;
   std::vector<ImuPlate> plates;
   double sigma_min = 0.0;  ///< smallest singular value of the gramian (worst case, normalised
                            ///< as above when there are several cases; raw for one case)
+  bool rank_condition = false;     ///< rank(H U_1) = r for every case
+  double worst_separation = 0.0;   ///< identification: the worst pair's separation; else 0
   /// Runner-up configurations (sites, sigma_min), best first.
   std::vector<std::pair<std::vector<Eigen::Vector3d>, double>> alternatives;
 };
 Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& cases, int count,
-                     const std::vector<Eigen::Vector3d>& candidates, bool with_rates = true);
+                     const std::vector<Eigen::Vector3d>& candidates, bool with_rates = true,
+                     PlacementObjective objective = PlacementObjective::observability,
+                     double orientation_std_rad = 0.0);
 
 /// sigma_min of the observability gramian of fixed plates for one case (to compare placements).
 double placement_sigma_min(const FemModel& model, const PlacementCase& c, const std::vector<ImuPlate>& plates,
