@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -27,10 +28,28 @@
 
 namespace proprio::demo {
 
+/// The seeds of every random input of every study and the moving contact's schedule of
+/// segments (docs/demo.md). The defaults are the committed figures'; `--seed N` draws them all
+/// from N (Seeds::from).
+struct Seeds {
+  std::optional<std::uint64_t> seed;  ///< --seed N; empty: the committed seeds below
+  std::uint64_t bar_static_inputs = 11, bar_static_imu = 21;
+  std::uint64_t bar_moving_inputs = 12, bar_moving_imu = 22;
+  std::uint64_t pneunet_inputs = 31, pneunet_imu = 41, pneunet_pressure = 42;
+  std::vector<int> schedule = {9, 5, 7, 3, 8, 6};  ///< moving contact: segments in turn (quick: the first 2)
+
+  /// Every seed and the schedule from one seed n: a 64-bit Mersenne twister seeded with n draws
+  /// the seven seeds in the order above, then `dwells` segments of `cases`, each different from
+  /// the one before it (uniform over the others).
+  static Seeds from(std::uint64_t n, int cases, int dwells);
+  nlohmann::json to_json() const;
+};
+
 struct Settings {
   std::filesystem::path out;
   bool quick = false;
   double settle_s = 0.2;  ///< metrics ignore the first settle_s seconds (the inputs' fade-in)
+  Seeds seeds;
 };
 
 /// One built-in robot, meshed, assembled and reduced (for the cases the studies need) once.
@@ -140,6 +159,9 @@ struct StudyResult {
   std::vector<std::filesystem::path> figures;
   std::string report;  ///< markdown
 };
+
+/// The bar's contact cases (the generated bar::cases::count): the segments a schedule draws from.
+std::size_t bar_case_count();
 
 std::vector<StudyResult> run_bar_studies(const Settings& settings);
 std::vector<StudyResult> run_pneunet_studies(const Settings& settings);

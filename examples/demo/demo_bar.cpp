@@ -51,7 +51,7 @@ codegen::InputSeries bar_inputs(std::vector<int> schedule, double force_rms, dou
 StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
   const double duration = s.quick ? 2.0 : 8.0;
   const double force_rms = force_rms_for(run, {StudyCase::contact_case}, 0.05);
-  const codegen::InputSeries inputs = bar_inputs({StudyCase::contact_case}, force_rms, duration, 0.0, 11);
+  const codegen::InputSeries inputs = bar_inputs({StudyCase::contact_case}, force_rms, duration, 0.0, s.seeds.bar_static_inputs);
   const auto [visible, snr] = visible_force_directions<StudyCase, StudySensors>(force_rms);
   const codegen::ReducedModel& red = run.reduced.at(StudyCase::name);
   const Eigen::MatrixXd& Phi = run.Phi.at(StudyCase::name);
@@ -61,7 +61,7 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
   auto est = std::make_unique<StaticEstimator>(with_heading_drift<bar::info, StudyCase, StudySensors>(default_noise<StudyCase, StudySensors>()),
                                                options);
   if (est->status() != Status::ok) throw codegen::Error(std::string("bar static estimator: ") + to_string(est->status()));
-  ImuFrontEnd<bar::info, StudySensors> imu(run.model, 21);
+  ImuFrontEnd<bar::info, StudySensors> imu(run.model, s.seeds.bar_static_imu);
   imu.level_on_first_sample();  // the run starts at the static equilibrium (bar_inputs)
 
   const int tip = nearest_node(run.model, Eigen::Vector3d(0, 0, bar::info::length));
@@ -166,8 +166,11 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
   return res;
 }
 
+std::size_t bar_case_count() { return bar::cases::count; }
+
 std::vector<StudyResult> run_bar_studies(const Settings& s) {
-  const std::vector<int> schedule = s.quick ? std::vector<int>{9, 5} : std::vector<int>{9, 5, 7, 3, 8, 6};
+  const std::vector<int>& all = s.seeds.schedule;
+  const std::vector<int> schedule(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(all.size(), s.quick ? 2 : 6)));
   const double period = 2.0;  // s per segment
   const RobotRun run = load_robot_run(std::filesystem::path(PROPRIO_ROBOTS_DIR) / "bar.yaml", {StudyCase::name});
   check_generated_is_current(run, bar::info::source_hash, bar::info::n, StudyCase::name, StudyCase::U1_out(),

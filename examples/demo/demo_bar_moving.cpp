@@ -92,8 +92,8 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   const double duration = period * static_cast<double>(schedule.size());
   const double force_rms = force_rms_for(run, schedule, kMovingRmsFraction);
   const double force_mean = kMovingMeanOverRms * force_rms;  // |mean force| (bar_inputs)
-  const codegen::InputSeries inputs = bar_inputs(schedule, force_rms, duration, period, 12);
-  ImuFrontEnd<bar::info, StudySensors> imu(run.model, 22);
+  const codegen::InputSeries inputs = bar_inputs(schedule, force_rms, duration, period, s.seeds.bar_moving_inputs);
+  ImuFrontEnd<bar::info, StudySensors> imu(run.model, s.seeds.bar_moving_imu);
   imu.level_on_first_sample();
 
   // 1. The ground truth and the IMU measurements, recorded (shape at the generated output nodes:

@@ -54,7 +54,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   codegen::RandomInputOptions o;
   o.duration = duration;
   o.dt = pn::info::dt;
-  o.seed = 31;
+  o.seed = s.seeds.pneunet_inputs;
   const Eigen::Vector3d lo = run.model.mesh.nodes.rowwise().minCoeff(), hi = run.model.mesh.nodes.rowwise().maxCoeff();
   o.force_rms = codegen::auto_force_rms(run.model, {Model::contact_case}, 0.03 * pn::info::length / (hi - lo).norm());
   o.force_cutoff_hz = 1.0;
@@ -72,8 +72,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   // price is the gyro bias's tilt offset, bias / gain = 1.7 mrad.
   ImuFilterOptions imu_filter;
   imu_filter.tilt_gain = kTiltGainPerS;
-  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41, codegen::ImuNoise::mpu9250(), imu_filter);
-  std::mt19937_64 rng(42);
+  ImuFrontEnd<pn::info, Sensors> imu(run.model, s.seeds.pneunet_imu, codegen::ImuNoise::mpu9250(), imu_filter);
+  std::mt19937_64 rng(s.seeds.pneunet_pressure);
   std::normal_distribution<double> normal(0.0, kPressureNoisePa);
   const codegen::ReducedModel& red = run.reduced.at(Model::name);
   const int tip = nearest_node(run.model, Eigen::Vector3d(pn::info::output_positions().col(pn::info::outputs - 1)));

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <random>
 #include <sstream>
 
 #include "demo.hpp"
@@ -288,6 +289,32 @@ std::filesystem::path ShapeSeries::finish() {
   const std::filesystem::path pvd = dir_ / (stem_ + ".pvd");
   codegen::write_pvd(pvd, entries_);
   return pvd;
+}
+
+Seeds Seeds::from(std::uint64_t n, int cases, int dwells) {
+  std::mt19937_64 rng(n);
+  Seeds s;
+  s.seed = n;
+  for (std::uint64_t* v : {&s.bar_static_inputs, &s.bar_static_imu, &s.bar_moving_inputs, &s.bar_moving_imu,
+                           &s.pneunet_inputs, &s.pneunet_imu, &s.pneunet_pressure})
+    *v = rng();
+  // Reduction modulo the count, not std::uniform_int_distribution: the same schedule on every
+  // standard library (the bias, below 1e-18, does not matter here).
+  s.schedule.clear();
+  for (int d = 0; d < dwells; ++d) {
+    const int previous = s.schedule.empty() ? -1 : s.schedule.back();
+    int c = static_cast<int>(rng() % static_cast<std::uint64_t>(previous < 0 ? cases : cases - 1));
+    if (previous >= 0 && c >= previous) ++c;  // skip the segment the load is on
+    s.schedule.push_back(c);
+  }
+  return s;
+}
+
+nlohmann::json Seeds::to_json() const {
+  return {{"seed", seed ? nlohmann::json(*seed) : nlohmann::json(nullptr)},
+          {"bar_static", {{"inputs", bar_static_inputs}, {"imu", bar_static_imu}}},
+          {"bar_moving_contact", {{"inputs", bar_moving_inputs}, {"imu", bar_moving_imu}, {"schedule", schedule}}},
+          {"pneunet_kalman", {{"inputs", pneunet_inputs}, {"imu", pneunet_imu}, {"pressure_noise", pneunet_pressure}}}};
 }
 
 }  // namespace proprio::demo

@@ -72,6 +72,23 @@ TEST(Demo, SummaryHasEveryStudyAndKey) {
   EXPECT_EQ(d.summary.at("targets").size(), 5u);
 }
 
+// Without --seed the committed seeds and schedule (docs/demo.md, "Seeds"), recorded in the summary.
+TEST(Demo, SummaryRecordsTheCommittedSeeds) {
+  const nlohmann::json& s = quick_demo().summary;
+  ASSERT_TRUE(s.contains("seed") && s.contains("seeds"));
+  EXPECT_TRUE(s.at("seed").is_null());
+  const nlohmann::json& seeds = s.at("seeds");
+  EXPECT_EQ(seeds.at("bar_static").at("inputs"), 11);
+  EXPECT_EQ(seeds.at("bar_static").at("imu"), 21);
+  EXPECT_EQ(seeds.at("bar_moving_contact").at("inputs"), 12);
+  EXPECT_EQ(seeds.at("bar_moving_contact").at("imu"), 22);
+  EXPECT_EQ(seeds.at("bar_moving_contact").at("schedule"), nlohmann::json({9, 5, 7, 3, 8, 6}));
+  EXPECT_EQ(seeds.at("pneunet_kalman").at("inputs"), 31);
+  EXPECT_EQ(seeds.at("pneunet_kalman").at("imu"), 41);
+  EXPECT_EQ(seeds.at("pneunet_kalman").at("pressure_noise"), 42);
+  EXPECT_EQ(study("bar_moving_contact").at("schedule"), nlohmann::json({"seg9", "seg5"}));  // quick: the first 2
+}
+
 TEST(Demo, BarStaticEstimatorRecoversShapeAndForce) {
   const nlohmann::json& s = study("bar_static");
   EXPECT_GE(s.at("r").get<int>(), 6);  // bar.yaml: max_order 9, energy 0.999
