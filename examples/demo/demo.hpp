@@ -94,6 +94,7 @@ struct Trace {
   std::vector<int> case_true, case_est;      ///< contact case index (moving contact)
   std::vector<double> latency_ns;            ///< wall time of each estimator step
   std::vector<int> status;                   ///< proprio::Status of each step (as int)
+  std::vector<double> nis;                   ///< normalized innovation squared of each step, if the filter has one
 };
 
 /// Metrics of a trace (definitions: docs/demo.md). `observable` (3 x k) spans the observable
@@ -102,6 +103,11 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
                              const Eigen::MatrixXd& observable, double dt, double settle_s);
 nlohmann::json shape_metrics(const Trace& trace, int nodes, double settle_s, bool projected = false);
 double median(std::vector<double> v);
+/// Filter consistency (MATH.md §11) over the samples after `settle_s`: `nis_mean`,
+/// `nis_dimension` (= `dimension`, the measurement rows) and `nis_in_95_band_fraction`, the
+/// fraction of samples inside the chi-square two-sided 95 % band of that dimension. A consistent
+/// filter has the mean near the dimension and about 0.95 in the band.
+nlohmann::json nis_metrics(const Trace& trace, int dimension, double settle_s);
 /// A number for report.md, `digits` significant digits.
 std::string fmt(double v, int digits = 3);
 /// Component c of each vector, times `scale` (a curve for plot()).

@@ -217,6 +217,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       Status st = Status::ok;
       t.latency_ns.push_back(timed_ns([&] { st = kalman->step(ys[k], pressures[k], masks[k]); }));
       t.status.push_back(static_cast<int>(st));
+      t.nis.push_back(kalman->core().last_nis());
       const auto xi = kalman->xi();
       t.t.push_back(inputs.time(static_cast<long>(k)));
       t.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
@@ -266,6 +267,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j["step_latency_ns_median"] = median(tr.latency_ns);
   j["kalman_rejections"] = rejections;
+  j.update(nis_metrics(tr, Noise::ny, s.settle_s));
   // RMS of (IMU measurement - true plate relative motion) / assumed noise sigma: 1 if R is right.
   j["imu_error_over_assumed_noise"] = {
       {"displacement", std::sqrt(e2_displacement / std::max(1.0, 6.0 * Sensors::imus * static_cast<double>(e_samples)))},

@@ -13,6 +13,7 @@
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/vtu.hpp"
+#include "proprio/detail/common.hpp"
 
 namespace proprio::demo {
 
@@ -175,6 +176,21 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
           {"force_rms_n", std::sqrt(ref2.sum() / static_cast<double>(std::max<std::size_t>(1, count)))},
           {"force_delay_ms", 1e3 * static_cast<double>(best_lag) * dt},
           {"observable_force_directions", observable.cols()}};
+}
+
+nlohmann::json nis_metrics(const Trace& trace, int dimension, double settle_s) {
+  const double lo = detail::chi_square_quantile(dimension, 0.025), hi = detail::chi_square_quantile(dimension, 0.975);
+  double sum = 0.0;
+  long count = 0, inside = 0;
+  for (std::size_t k = 0; k < trace.nis.size() && k < trace.t.size(); ++k) {
+    if (trace.t[k] < settle_s) continue;
+    sum += trace.nis[k];
+    ++count;
+    if (trace.nis[k] >= lo && trace.nis[k] <= hi) ++inside;
+  }
+  if (count == 0) throw codegen::Error("NIS metrics: no sample after the settling time");
+  return {{"nis_mean", sum / static_cast<double>(count)}, {"nis_dimension", dimension},
+          {"nis_in_95_band_fraction", static_cast<double>(inside) / static_cast<double>(count)}};
 }
 
 nlohmann::json shape_metrics(const Trace& trace, int nodes, double settle_s, bool projected) {

@@ -96,6 +96,31 @@ TEST(Cli, ModesAreAscendingAndMatchTheFirstBendingFrequency) {
   EXPECT_NEAR(f[1], f1, 0.05 * f1);
 }
 
+// MATH.md §11: place reports every pair of cases' separation, and --objective identification
+// improves the worst pair over the observability placement (four segments, two IMUs, r = 6).
+TEST(Cli, PlaceForIdentificationReportsAndImprovesTheWorstPair) {
+  const std::string robot =
+      write_robot("segments", replace(replace(kCoarseBar, "[{name: tip, region: {plane: {point: [0, 0, 0.1], normal: [0, 0, 1]}}}]",
+                                              "[{segments: {axis: z, from: 0.0, to: 0.1, count: 4, prefix: seg}}]"),
+                                      "simulation: {dt: 0.001}\n", "simulation: {dt: 0.001}\nreduction: {max_order: 6}\n"))
+          .string();
+  auto worst = [&](const std::string& objective) {
+    const Result r = run("place " + robot + " --count 2 --max-candidates 24 --objective " + objective + " --json");
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j.at("objective"), objective);
+    EXPECT_TRUE(j.at("rank_condition").get<bool>());
+    EXPECT_EQ(j.at("case_separations").size(), 6u);
+    for (const auto& p : j.at("confusable_pairs")) EXPECT_LT(p.at("separation").get<double>(), 1.0);
+    return j.at("case_separations").at(0).at("separation").get<double>();
+  };
+  const double observability = worst("observability"), identification = worst("identification");
+  EXPECT_GT(identification, observability);
+  const Result bad = run("place " + robot + " --count 2 --objective bogus");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("--objective"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, SimulateWritesGroundTruth) {
   const fs::path out = scratch() / "sim";
   // The IMU site is recorded as a probe; the inputs fade in over 0.2 s, so run past that.

@@ -312,7 +312,7 @@ Placement place_imus(const FemModel& model, const std::vector<PlacementCase>& ca
       throw Error("placement for identification: the orientation noise must be positive and finite");
     for (const auto& c : cases)
       if (c.static_response.rows() != model.n() || c.static_response.cols() == 0)
-        throw Error("placement for identification: each case needs its static response K^-1 A_e diag(f0) (n x q)");
+        throw Error("placement for identification: each case needs its static response K^-1 A_e f0 (n x q)");
   }
   // One plate per candidate and one gramian per (candidate, case); the gramian of a set of IMUs
   // is the sum of theirs because Cz^T Cz is a sum over IMUs. For identification also each
