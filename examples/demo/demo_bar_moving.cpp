@@ -101,9 +101,26 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   const std::vector<int> out_nodes = output_nodes<bar::info>();
   BarRecord rec;
   rec.inputs = &inputs;
-  run_ground_truth(run.model, inputs, [&](long, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
+  // The IMU path against the full-order plate motion (H x, H v of the true state, H the
+  // generator's), in units of the generator's assumed sigma, by time since the last move: says
+  // whether the rate rows' disagreement right after a step move is in the IMU front end.
+  const codegen::SparseMatrix H = codegen::imu_measurement_matrix(run.model, imu.plates());
+  const Eigen::VectorXd r_assumed = StudySensors::default_R_diagonal();
+  const int nd = 6 * StudySensors::imus;
+  const std::array<double, 3> bin_end{0.01, 0.05, period};  // s after a move
+  std::array<double, 3> e2_rate{}, e2_disp{};
+  std::array<long, 3> e_samples{};
+  run_ground_truth(run.model, inputs, [&](long k, const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
     rec.ys.push_back(imu.measure(x, v, a, inputs.dt));
     rec.masks.push_back(imu.mask());
+    const double t = inputs.time(k), since = t - period * std::floor(t / period + 1e-9);
+    if (t >= period) {  // after the first move
+      const std::size_t b = since < bin_end[0] ? 0 : since < bin_end[1] ? 1 : 2;
+      const Eigen::VectorXd& y = rec.ys.back();
+      e2_rate[b] += ((y.head(nd) - Eigen::VectorXd(H * v)).array().square() / r_assumed.head(nd).array()).sum();
+      e2_disp[b] += ((y.tail(nd) - Eigen::VectorXd(H * x)).array().square() / r_assumed.tail(nd).array()).sum();
+      ++e_samples[b];
+    }
     Eigen::VectorXd xo(3 * static_cast<Eigen::Index>(out_nodes.size()));
     for (std::size_t o = 0; o < out_nodes.size(); ++o)
       xo.segment<3>(3 * static_cast<Eigen::Index>(o)) = node_displacement(run.model, out_nodes[o], x);
@@ -183,6 +200,15 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
                       {"shape_nodes", "the generated output nodes (IMU plates, segment centres)"},
                       {"duration_s", duration},
                       {"settling_s", s.settle_s}};
+  {
+    nlohmann::json e;
+    const char* names[3] = {"0_10ms", "10_50ms", "after_50ms"};
+    for (std::size_t b = 0; b < 3; ++b) {
+      const double n = std::max(1.0, static_cast<double>(nd) * static_cast<double>(e_samples[b]));
+      e[names[b]] = {{"rate", std::sqrt(e2_rate[b] / n)}, {"displacement", std::sqrt(e2_disp[b] / n)}, {"samples", e_samples[b]}};
+    }
+    j["imu_error_over_assumed_noise_after_move"] = e;
+  }
   j.update(shape_metrics(tr, static_cast<int>(out_nodes.size()), s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j.update(identification_metrics(tr, 0.05));
