@@ -54,7 +54,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   codegen::RandomInputOptions o;
   o.duration = duration;
   o.dt = pn::info::dt;
-  o.seed = 31;
+  o.seed = s.seeds.pneunet_inputs;
   const Eigen::Vector3d lo = run.model.mesh.nodes.rowwise().minCoeff(), hi = run.model.mesh.nodes.rowwise().maxCoeff();
   o.force_rms = codegen::auto_force_rms(run.model, {Model::contact_case}, 0.03 * pn::info::length / (hi - lo).norm());
   o.force_cutoff_hz = 1.0;
@@ -72,8 +72,8 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   // price is the gyro bias's tilt offset, bias / gain = 1.7 mrad.
   ImuFilterOptions imu_filter;
   imu_filter.tilt_gain = kTiltGainPerS;
-  ImuFrontEnd<pn::info, Sensors> imu(run.model, 41, codegen::ImuNoise::mpu9250(), imu_filter);
-  std::mt19937_64 rng(42);
+  ImuFrontEnd<pn::info, Sensors> imu(run.model, s.seeds.pneunet_imu, codegen::ImuNoise::mpu9250(), imu_filter);
+  std::mt19937_64 rng(s.seeds.pneunet_pressure);
   std::normal_distribution<double> normal(0.0, kPressureNoisePa);
   const codegen::ReducedModel& red = run.reduced.at(Model::name);
   const int tip = nearest_node(run.model, Eigen::Vector3d(pn::info::output_positions().col(pn::info::outputs - 1)));
@@ -217,6 +217,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
       Status st = Status::ok;
       t.latency_ns.push_back(timed_ns([&] { st = kalman->step(ys[k], pressures[k], masks[k]); }));
       t.status.push_back(static_cast<int>(st));
+      t.nis.push_back(kalman->core().last_nis());
       const auto xi = kalman->xi();
       t.t.push_back(inputs.time(static_cast<long>(k)));
       t.force_true.push_back(inputs.force.col(static_cast<Eigen::Index>(k)));
@@ -266,6 +267,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j["step_latency_ns_median"] = median(tr.latency_ns);
   j["kalman_rejections"] = rejections;
+  j.update(nis_metrics(tr, Noise::ny, s.settle_s));
   // RMS of (IMU measurement - true plate relative motion) / assumed noise sigma: 1 if R is right.
   j["imu_error_over_assumed_noise"] = {
       {"displacement", std::sqrt(e2_displacement / std::max(1.0, 6.0 * Sensors::imus * static_cast<double>(e_samples)))},

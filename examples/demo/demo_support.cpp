@@ -6,12 +6,14 @@
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <random>
 #include <sstream>
 
 #include "demo.hpp"
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/vtu.hpp"
+#include "proprio/detail/common.hpp"
 
 namespace proprio::demo {
 
@@ -176,6 +178,21 @@ nlohmann::json force_metrics(const std::vector<Eigen::Vector3d>& truth, const st
           {"observable_force_directions", observable.cols()}};
 }
 
+nlohmann::json nis_metrics(const Trace& trace, int dimension, double settle_s) {
+  const double lo = detail::chi_square_quantile(dimension, 0.025), hi = detail::chi_square_quantile(dimension, 0.975);
+  double sum = 0.0;
+  long count = 0, inside = 0;
+  for (std::size_t k = 0; k < trace.nis.size() && k < trace.t.size(); ++k) {
+    if (trace.t[k] < settle_s) continue;
+    sum += trace.nis[k];
+    ++count;
+    if (trace.nis[k] >= lo && trace.nis[k] <= hi) ++inside;
+  }
+  if (count == 0) throw codegen::Error("NIS metrics: no sample after the settling time");
+  return {{"nis_mean", sum / static_cast<double>(count)}, {"nis_dimension", dimension},
+          {"nis_in_95_band_fraction", static_cast<double>(inside) / static_cast<double>(count)}};
+}
+
 nlohmann::json shape_metrics(const Trace& trace, int nodes, double settle_s, bool projected) {
   const auto& err = projected ? trace.shape_err2_projected : trace.shape_err2;
   const std::size_t k0 = static_cast<std::size_t>(std::ceil(settle_s / trace.dt - 1e-9));
@@ -236,6 +253,32 @@ std::filesystem::path ShapeSeries::finish() {
   const std::filesystem::path pvd = dir_ / (stem_ + ".pvd");
   codegen::write_pvd(pvd, entries_);
   return pvd;
+}
+
+Seeds Seeds::from(std::uint64_t n, int cases, int dwells) {
+  std::mt19937_64 rng(n);
+  Seeds s;
+  s.seed = n;
+  for (std::uint64_t* v : {&s.bar_static_inputs, &s.bar_static_imu, &s.bar_moving_inputs, &s.bar_moving_imu,
+                           &s.pneunet_inputs, &s.pneunet_imu, &s.pneunet_pressure})
+    *v = rng();
+  // Reduction modulo the count, not std::uniform_int_distribution: the same schedule on every
+  // standard library (the bias, below 1e-18, does not matter here).
+  s.schedule.clear();
+  for (int d = 0; d < dwells; ++d) {
+    const int previous = s.schedule.empty() ? -1 : s.schedule.back();
+    int c = static_cast<int>(rng() % static_cast<std::uint64_t>(previous < 0 ? cases : cases - 1));
+    if (previous >= 0 && c >= previous) ++c;  // skip the segment the load is on
+    s.schedule.push_back(c);
+  }
+  return s;
+}
+
+nlohmann::json Seeds::to_json() const {
+  return {{"seed", seed ? nlohmann::json(*seed) : nlohmann::json(nullptr)},
+          {"bar_static", {{"inputs", bar_static_inputs}, {"imu", bar_static_imu}}},
+          {"bar_moving_contact", {{"inputs", bar_moving_inputs}, {"imu", bar_moving_imu}, {"schedule", schedule}}},
+          {"pneunet_kalman", {{"inputs", pneunet_inputs}, {"imu", pneunet_imu}, {"pressure_noise", pneunet_pressure}}}};
 }
 
 }  // namespace proprio::demo
