@@ -33,8 +33,8 @@ void check_value(int i, const std::string& name, double v) {
   static constexpr double hi[] = {limits::youngs_max, limits::poisson_max, limits::density_max, limits::rayleigh_mass_max,
                                   limits::rayleigh_stiffness_max};
   if (!(std::isfinite(v) && v >= lo[i] && v <= hi[i]))
-    throw Error("--fix " + name + "=" + number_text(v) + ": must lie in [" + number_text(lo[i]) + ", " +
-                number_text(hi[i]) + "], the robot file's limits (docs/robot-file.md, \"Limits\")");
+    throw Error("--fix " + name + "=" + detail::number_text(v) + ": must lie in [" + detail::number_text(lo[i]) + ", " +
+                detail::number_text(hi[i]) + "], the robot file's limits (docs/robot-file.md, \"Limits\")");
 }
 
 int parameter_index(const std::string& name) {
