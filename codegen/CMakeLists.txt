@@ -36,8 +36,8 @@ if(PROPRIO_CLI_SOURCES)
   target_include_directories(proprio_cli_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   target_link_libraries(proprio_cli_app PUBLIC proprio_codegen CLI11::CLI11 PRIVATE proprio_warnings)
   # CLI11 is header-only and most of each sub-command's compile time (7 of 9 s): the sub-commands
-  # compile as two unity translation units, so it is parsed and instantiated twice, not 11 times.
-  set_target_properties(proprio_cli_app PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  # compile as two unity translation units, so it is parsed and instantiated twice, not 13 times.
+  set_target_properties(proprio_cli_app PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
   add_executable(proprio_cli ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
   set_target_properties(proprio_cli PROPERTIES OUTPUT_NAME proprio RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   target_link_libraries(proprio_cli PRIVATE proprio_cli_app proprio_warnings)

@@ -31,7 +31,7 @@ void add_estimate_command(CLI::App& app) {
   cmd->add_option("--rest", req->rest, "a sensor log of the robot at rest: the IMUs' rest orientations, for a log that starts deformed");
   cmd->add_option("--out", *out, "output folder (estimates.csv, report.json, ...); with --log -, report.json only");
   cmd->add_option("--vtu-frames", req->vtu_frames, "about this many estimated shapes in shapes.pvd (0 = none)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(whole_number(0))
       ->capture_default_str();
   cmd->add_flag("--json", *json, "print report.json");
   cmd->callback([=] {

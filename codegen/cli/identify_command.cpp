@@ -39,7 +39,7 @@ void add_identify_command(CLI::App& app) {
       ->check(finite_number(0.0, Bound::inclusive))
       ->capture_default_str();
   cmd->add_option("--holdout", options->holdout_fraction, "fraction of the last frames held out of the fit")
-      ->check(finite_number(0.0, Bound::inclusive))
+      ->check(finite_number(0.0, Bound::inclusive, 0.9))
       ->capture_default_str();
   cmd->add_option("--identifiable-fraction", options->identifiable_fraction,
                   "a parameter whose standard deviation exceeds this fraction of its value is held at its prior")

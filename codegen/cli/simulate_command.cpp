@@ -55,8 +55,8 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--marker-rate", req->marker_rate, "marker frames per second (0 = every sample)")
       ->check(finite_number(0.0, Bound::inclusive))
       ->capture_default_str();
-  cmd->add_option("--marker-missing", req->marker_missing, "fraction of marker cells left empty (occlusions), in [0, 1)")
-      ->check(finite_number(0.0, Bound::inclusive))
+  cmd->add_option("--marker-missing", req->marker_missing, "fraction of marker cells left empty (occlusions)")
+      ->check(finite_number(0.0, Bound::inclusive, 0.9))
       ->capture_default_str();
   auto camera = std::make_shared<std::vector<double>>();
   cmd->add_option("--camera", *camera,

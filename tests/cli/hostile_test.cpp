@@ -132,6 +132,22 @@ TEST(CliHostile, NumericOptionsOfEverySubCommand) {
       {{"generate", r, "--out", "o", "--lambda", "inf"}, "--lambda: must be a finite number >= 0, got 'inf'"},
       {{"generate", r, "--out", "o", "--ritz-tolerance", "0"}, "--ritz-tolerance: must be a finite number > 0, got '0'"},
       {{"generate", r, "--out", "o", "--ritz-tolerance", "nan"}, "--ritz-tolerance: must be a finite number > 0, got 'nan'"},
+      {with(sim, {"--marker-rate", "nan"}), "--marker-rate: must be a finite number >= 0, got 'nan'"},
+      {with(sim, {"--marker-rate", "-100"}), "--marker-rate: must be a finite number >= 0, got '-100'"},
+      {with(sim, {"--marker-missing", "1"}), "--marker-missing: must be a finite number in [0, 0.9], got '1'"},
+      {with(sim, {"--marker-missing", "-0.1"}), "--marker-missing: must be a finite number in [0, 0.9], got '-0.1'"},
+      {with(sim, {"--camera", "10,nan"}), "--camera: must be a finite number >= 0, got 'nan'"},
+      {with(sim, {"--camera", "10,-0.05"}), "--camera: must be a finite number >= 0, got '-0.05'"},
+      {with(sim, {"--pressure-ramp", "20000,0"}), "--pressure-ramp: must be a finite number > 0, got '0'"},
+      {with(sim, {"--pressure-ramp", "inf,2"}), "--pressure-ramp: must be a finite number > 0, got 'inf'"},
+      {{"identify", r, "--markers", "m", "--marker-sites", "s", "--inputs", "i", "--out", "o", "--marker-noise", "nan"},
+       "--marker-noise: must be a finite number >= 0, got 'nan'"},
+      {{"identify", r, "--markers", "m", "--marker-sites", "s", "--inputs", "i", "--out", "o", "--holdout", "1"},
+       "--holdout: must be a finite number in [0, 0.9], got '1'"},
+      {{"identify", r, "--markers", "m", "--marker-sites", "s", "--inputs", "i", "--out", "o", "--identifiable-fraction", "0"},
+       "--identifiable-fraction: must be a finite number > 0, got '0'"},
+      {{"estimate", r, "--log", "l", "--vtu-frames", "-1"}, "--vtu-frames: must be a whole number >= 0, got '-1'"},
+      {{"estimate", r, "--log", "l", "--vtu-frames", "1.5"}, "--vtu-frames: expected a whole number >= 0, got '1.5'"},
   };
   expect_refused(cases, 105);
 }
