@@ -182,15 +182,18 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   result.registration = *best;
   result.registration_rms_m = result.registration.rms;
   RigidTransform pose = result.registration.camera_to_model;
-  // A rigid fit of k markers leaves 3k - 6 degrees of freedom to the noise.
+  // A first guess of the noise: the registration's RMS is of 3D distances, a coordinate's share of
+  // it 1 / sqrt(3); each fit re-estimates it from its inlier residuals.
   double sigma = options.marker_noise > 0.0 ? options.marker_noise
                                             : std::max(result.registration.rms * std::sqrt(1.0 / 3.0), 1e-6);
   std::vector<double> weights(static_cast<std::size_t>(m), 1.0);
 
   // One stage: fit the wanted parameters; while one is not identifiable, hold the least informed one
-  // at its prior and fit again (another may become identifiable once a confounded one is held).
+  // at its value when the stage began (the prior, or an earlier stage's estimate, which then stands)
+  // and fit again (another may become identifiable once a confounded one is held).
   const auto run_stage = [&](identify_detail::MarkerModel& model_of_stage, std::array<bool, kParameters> wanted,
                              const std::string& stage) {
+    const Theta start = theta;
     for (int i = 0; i < kParameters; ++i) wanted[static_cast<std::size_t>(i)] = wanted[static_cast<std::size_t>(i)] && !fixed[static_cast<std::size_t>(i)];
     for (int round = 0; round <= kParameters; ++round) {
       identify_detail::FitSettings settings;
@@ -237,12 +240,13 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
         return;
       }
       IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(worst)];
-      p.identifiable = false;
-      p.stage = stage;
-      p.relative_std = worst_std;
-      p.ci95_lo = p.ci95_hi = kNaN;
+      if (!p.identifiable) {  // else an earlier stage's estimate stands, with its interval
+        p.stage = stage;
+        p.relative_std = worst_std;
+        p.ci95_lo = p.ci95_hi = kNaN;
+      }
       wanted[static_cast<std::size_t>(worst)] = false;
-      theta[worst] = theta_prior[worst];
+      theta[worst] = start[worst];
     }
   };
 

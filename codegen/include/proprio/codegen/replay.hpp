@@ -1,5 +1,5 @@
 #pragma once
-// Replay (issue 22, thesis §5.3, docs/replay.md): a recorded sensor log run sample by sample
+// Replay (thesis §5.3, docs/replay.md): a recorded sensor log run sample by sample
 // through the online raw-IMU helper (include/proprio/imu.hpp) and the run-time-sized estimator
 // (include/proprio/dynamic.hpp) of one contact case, built from the generator's own numbers
 // (runtime_model.hpp), then checked against motion-capture markers and a force sensor's log.
