@@ -53,15 +53,7 @@ void add_identify_command(CLI::App& app) {
     options->stage = codegen::parse_identify_stage(*stage);
     for (const std::string& f : *fixes) {
       const auto [name, value] = split_assignment(f, "--fix");
-      std::size_t used = 0;
-      double v = 0.0;
-      try {
-        v = std::stod(value, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != value.size()) throw codegen::Error("--fix " + f + ": '" + value + "' is not a number");
-      options->fixed[name] = v;
+      options->fixed[name] = parse_number(value, "--fix " + name);
     }
     codegen::IdentificationRecord record;
     show_progress("reading " + *markers);

@@ -96,11 +96,7 @@ void add_simulate_command(CLI::App& app) {
                               {"max_probe_displacement_m", s.max_probe_displacement},
                               {"final_energy_j", s.final_energy}, {"setup_time_s", s.setup_time_s},
                               {"wall_time_s", s.wall_time_s}, {"step_time_us", s.step_time_us}, {"files", files}};
-    if (!req->markers.empty()) {
-      const Eigen::Matrix3d& R = s.camera_to_model.rotation;
-      j["camera_to_model"] = {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
-                              {"translation_m", to_json(s.camera_to_model.translation)}};
-    }
+    if (!req->markers.empty()) j["camera_to_model"] = codegen::to_json(s.camera_to_model);
     if (*json) {
       std::cout << j.dump(2) << "\n";
       return;

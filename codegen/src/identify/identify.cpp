@@ -312,8 +312,6 @@ nlohmann::json identification_report(const IdentificationResult& r) {
                           {"identifiable", p.identifiable},
                           {"fixed", p.fixed},
                           {"stage", p.stage.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.stage)}};
-  const Eigen::Matrix3d& R = r.camera_to_model.rotation;
-  const Eigen::Vector3d& t = r.camera_to_model.translation;
   nlohmann::json damping = nlohmann::json::array();
   for (const ModalDamping& d : r.modal_damping)
     damping.push_back({{"frequency_hz", d.frequency_hz}, {"damping_ratio", d.damping_ratio}});
@@ -327,8 +325,7 @@ nlohmann::json identification_report(const IdentificationResult& r) {
           {"marker_noise_m", r.marker_noise_m},
           {"outlier_markers", r.outlier_markers},
           {"modal_damping", damping},
-          {"camera_to_model", {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
-                               {"translation_m", {t.x(), t.y(), t.z()}}}},
+          {"camera_to_model", to_json(r.camera_to_model)},
           {"iterations", r.iterations},
           {"time_s", r.time_s}};
 }

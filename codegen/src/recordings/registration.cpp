@@ -11,6 +11,8 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "io/number_text.hpp"
 #include "proprio/codegen/error.hpp"
 #include "recordings/cells.hpp"
@@ -89,6 +91,12 @@ void write_marker_sites(const std::filesystem::path& file, const std::vector<Mar
     text += '\n';
   }
   recordings::write_text(file, text);
+}
+
+nlohmann::json to_json(const RigidTransform& c) {
+  const Eigen::Matrix3d& R = c.rotation;
+  return {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
+          {"translation_m", {c.translation.x(), c.translation.y(), c.translation.z()}}};
 }
 
 RigidTransform fit_rigid(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to) {

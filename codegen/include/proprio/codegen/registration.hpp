@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <iosfwd>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,8 @@ struct RigidTransform {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   Eigen::Vector3d apply(const Eigen::Vector3d& p) const { return rotation * p + translation; }
 };
+/// {"rotation": [[row 0], [row 1], [row 2]], "translation_m": [x, y, z]}, as report files write it.
+nlohmann::json to_json(const RigidTransform& transform);
 
 /// The least-squares rotation and translation taking `from` (3 x k) onto `to` (Kabsch: the SVD of
 /// the centred cross-covariance, the sign fixed so that det = +1; no scale). k >= 3 points not on
