@@ -4,7 +4,9 @@ project(proprio VERSION 0.1.0 DESCRIPTION "Real-time shape and contact-force est
 # Two sides, visibly separate:
 #   proprio::proprio  - INTERFACE, header-only, Eigen only: the online side (include/proprio/).
 #   proprio_codegen   - the offline toolchain (codegen/): meshing, FEM, reduction, code generation,
-#                       simulation, and the `proprio` command-line program. May allocate and throw.
+#                       simulation. May allocate and throw.
+#   proprio_calibration - on top of it, identification and replay (codegen/, thesis chapter 5);
+#                       with both, the `proprio` command-line program.
 # and where they meet, examples/demo/: the `proprio-demo` program, the generated robots' estimators
 # against the toolchain's full-order ground truth.
 option(PROPRIO_BUILD_CODEGEN "Build the offline toolchain and the proprio program" ON)

@@ -3,7 +3,13 @@
 file(GLOB PROPRIO_CODEGEN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src IN LISTS PROPRIO_CODEGEN_TESTS)
   get_filename_component(name ${src} NAME_WE)
-  proprio_add_gtest(codegen_${name} ${src} LIBS proprio_codegen LABELS codegen)
+  # A calibration module's test (identify_test, replay_test) links its library.
+  string(REGEX REPLACE "_test$" "" module ${name})
+  if(module IN_LIST PROPRIO_CALIBRATION_MODULES)
+    proprio_add_gtest(codegen_${name} ${src} LIBS proprio_calibration LABELS codegen)
+  else()
+    proprio_add_gtest(codegen_${name} ${src} LIBS proprio_codegen LABELS codegen)
+  endif()
   target_include_directories(codegen_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(codegen_${name} PRIVATE
     PROPRIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
