@@ -20,6 +20,56 @@ function(proprio_add_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "*Long.*" PROPERTIES LABELS long)
 endfunction()
 
+# proprio_test_pch(OUT_VAR NAME name COMPILER path STD n [INCLUDES dirs...] [SYSTEM_INCLUDES dirs...]
+#                  HEADERS <a.hpp> "b.hpp"...)
+# A precompiled header of HEADERS for the tests that compile a translation unit with COMPILER
+# -std=c++STD -fsyntax-only (a header alone, a compile-fail case): built once with the tests, so
+# that each of them does not parse Eigen (or the estimator) anew. OUT_VAR becomes a list
+# "<file>;<flags...>": the precompiled file, which the test checks exists (a tree where it was not
+# built compiles without it), and the flags that include it first.
+function(proprio_test_pch out_var)
+  cmake_parse_arguments(ARG "" "NAME;COMPILER;STD" "INCLUDES;SYSTEM_INCLUDES;HEADERS" ${ARGN})
+  if(NOT ARG_COMPILER)
+    return()
+  endif()
+  get_filename_component(cname ${ARG_COMPILER} NAME)
+  string(MAKE_C_IDENTIFIER "${ARG_NAME}_${cname}_cxx${ARG_STD}" id)
+  set(stem ${PROJECT_BINARY_DIR}/tests/pch/${id}/pch.hpp)
+  set(content "")
+  foreach(h IN LISTS ARG_HEADERS)
+    string(APPEND content "#include ${h}\n")
+  endforeach()
+  file(CONFIGURE OUTPUT ${stem} CONTENT "${content}")
+  set(flags -std=c++${ARG_STD} -Wall -Wextra -Wpedantic -Werror)
+  foreach(dir IN LISTS ARG_INCLUDES)
+    list(APPEND flags -I${dir})
+  endforeach()
+  foreach(dir IN LISTS ARG_SYSTEM_INCLUDES)
+    list(APPEND flags -isystem ${dir})
+  endforeach()
+  if(cname MATCHES "clang")
+    set(pch ${stem}.pch)
+    set(use -include-pch ${pch})
+  else()
+    set(pch ${stem}.gch)  # GCC takes <stem>.gch for `-include <stem>`
+    set(use -include ${stem})
+  endif()
+  add_custom_command(OUTPUT ${pch}
+    COMMAND ${ARG_COMPILER} ${flags} -x c++-header ${stem} -o ${pch} -MD -MF ${pch}.d
+    DEPFILE ${pch}.d DEPENDS ${stem} COMMENT "Precompiling the ${ARG_NAME} header for ${cname} C++${ARG_STD}" VERBATIM)
+  add_custom_target(pch_${id} ALL DEPENDS ${pch})
+  set(${out_var} ${pch} ${use} PARENT_SCOPE)
+endfunction()
+
+# The compilers of the compile-only tests (online/, generated/) and their precompiled Eigen.
+get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+find_program(PROPRIO_GXX NAMES g++ g++-12)
+find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)
+proprio_test_pch(PROPRIO_EIGEN_PCH_GXX_17 NAME eigen_core COMPILER "${PROPRIO_GXX}" STD 17
+                 SYSTEM_INCLUDES ${PROPRIO_EIGEN_INC} HEADERS <Eigen/Core>)
+proprio_test_pch(PROPRIO_EIGEN_PCH_CLANGXX_20 NAME eigen_core COMPILER "${PROPRIO_CLANGXX}" STD 20
+                 SYSTEM_INCLUDES ${PROPRIO_EIGEN_INC} HEADERS <Eigen/Core>)
+
 file(GLOB PROPRIO_TEST_AREAS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
 foreach(area_file IN LISTS PROPRIO_TEST_AREAS)
   get_filename_component(area ${area_file} DIRECTORY)

@@ -1,7 +1,15 @@
 # ctest helper: compile SRC; with EXPECT set, the compile must FAIL and its diagnostics must match
 # the regular expression EXPECT; without, it must succeed.
-# -DCOMPILER= -DSRC= -DINCLUDES=a;b -DKO=ON|OFF -DEXPECT=regex
+# -DCOMPILER= -DSRC= -DINCLUDES=a;b -DKO=ON|OFF -DEXPECT=regex [-DPCH=file;flags...]
+# PCH: proprio_test_pch() of the estimators and test models, used when it was built.
 set(flags -std=c++17 -fsyntax-only -Wall -Wextra -Wpedantic)
+if(PCH)
+  list(GET PCH 0 pch_file)
+  if(EXISTS ${pch_file})
+    list(REMOVE_AT PCH 0)
+    list(APPEND flags ${PCH})
+  endif()
+endif()
 foreach(dir IN LISTS INCLUDES)
   list(APPEND flags -I${dir})
 endforeach()

@@ -43,13 +43,17 @@ set(tiny_headers tiny.hpp info.hpp cases.hpp mid.hpp tip.hpp full/mesh.hpp full/
 # One test per header (tests/online/compile_header.cmake: its own translation unit, included
 # twice, -Wall -Wextra -Wpedantic -Werror, syntax only), so that ctest runs them in parallel.
 # The first include directory is the header's own (its warnings fire), the others are system.
-get_target_property(PROPRIO_GEN_EIGEN Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+# GCC's precompiled Eigen (tests/CMakeLists.txt) when GCC is the build's compiler.
+set(pch "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")  # another GCC than PROPRIO_GXX reads pch.hpp itself
+  string(REPLACE ";" "$<SEMICOLON>" pch "${PROPRIO_EIGEN_PCH_GXX_17}")
+endif()
 function(proprio_generated_header_test header own)
   string(MAKE_C_IDENTIFIER ${header} id)
   add_test(NAME generated.header_alone.${id}
            COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSTD=17 -DHEADER=${header}
-                   "-DINCLUDES=${own}$<SEMICOLON>${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_GEN_EIGEN}"
-                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/alone
+                   "-DINCLUDES=${own}$<SEMICOLON>${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}"
+                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/alone "-DPCH=${pch}"
                    -P ${PROJECT_SOURCE_DIR}/tests/online/compile_header.cmake)
   set_tests_properties(generated.header_alone.${id} PROPERTIES LABELS "generated;headers")
 endfunction()

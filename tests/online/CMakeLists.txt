@@ -19,12 +19,11 @@ target_compile_definitions(online_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # -Werror, under GCC (as C++17) and Clang (as C++20, which also takes the concepts branch);
 # the umbrella header additionally under GCC C++20 and Clang C++17, so both compilers see both
 # standards. Syntax-only: the point is self-containment and warnings, not code generation.
-get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+# Eigen comes precompiled for the two combinations every header is compiled in (tests/CMakeLists.txt,
+# proprio_test_pch()).
 file(GLOB_RECURSE PROPRIO_ONLINE_HEADERS RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/include/proprio/*.hpp)
-find_program(PROPRIO_GXX NAMES g++ g++-12)
-find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)
-function(proprio_header_test compiler std header)
+function(proprio_header_test compiler std header pch)
   if(NOT compiler)
     return()
   endif()
@@ -32,16 +31,17 @@ function(proprio_header_test compiler std header)
   string(REPLACE "/" "_" hname ${header})
   string(REPLACE ".hpp" "" hname ${hname})
   set(test online_header_${hname}_${cname}_cxx${std})
+  string(REPLACE ";" "$<SEMICOLON>" pch "${pch}")
   add_test(NAME ${test}
            COMMAND ${CMAKE_COMMAND} -DCOMPILER=${compiler} -DSTD=${std} -DHEADER=${header}
                    -DINCLUDES=${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}
-                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/header_tu
+                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/header_tu "-DPCH=${pch}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_header.cmake)
   set_tests_properties(${test} PROPERTIES LABELS "online;headers")
 endfunction()
 foreach(header IN LISTS PROPRIO_ONLINE_HEADERS)
-  proprio_header_test("${PROPRIO_GXX}" 17 ${header})
-  proprio_header_test("${PROPRIO_CLANGXX}" 20 ${header})
+  proprio_header_test("${PROPRIO_GXX}" 17 ${header} "${PROPRIO_EIGEN_PCH_GXX_17}")
+  proprio_header_test("${PROPRIO_CLANGXX}" 20 ${header} "${PROPRIO_EIGEN_PCH_CLANGXX_20}")
 endforeach()
-proprio_header_test("${PROPRIO_GXX}" 20 proprio/proprio.hpp)
-proprio_header_test("${PROPRIO_CLANGXX}" 17 proprio/proprio.hpp)
+proprio_header_test("${PROPRIO_GXX}" 20 proprio/proprio.hpp "")
+proprio_header_test("${PROPRIO_CLANGXX}" 17 proprio/proprio.hpp "")
