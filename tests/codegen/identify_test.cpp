@@ -135,13 +135,16 @@ TEST(MaterialBasis, ReproducesTheAssembledModel) {
 TEST(Identify, DynamicStageRecoversTheMaterialFromANoiseFreeRecord) {
   const Robot truth = robot_model();
   const IdentificationRecord rec = record_of(truth.model, random_force(1.0, 20.0, 3, 0.002), 5, 0.0, 1);
-  const Material prior = wrong_prior(truth.robot.material);
+  Material prior = wrong_prior(truth.robot.material);
+  prior.poisson_ratio = 0.3;
   const Robot start = robot_model(&prior);
   IdentifyOptions o;
   o.stage = IdentifyStage::dynamic_only;
   o.marker_noise = 1e-4;
-  o.fixed["poisson_ratio"] = 0.45;  // nu free costs a mode solve per value: the bar measurement in docs/identify.md
+  // nu from the prior's 0.3 to 0.45: the modes move out of the first Ritz subspace (re-centred
+  // past 0.02, marker_models.cpp) and back to the exact model at the solution.
   const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  EXPECT_NEAR(r.material.poisson_ratio, 0.45, 2e-3);
   EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 2e-3);
   EXPECT_NEAR(r.material.density / 1070, 1.0, 5e-3);
   ASSERT_GE(r.modal_damping.size(), 2u);
@@ -149,9 +152,8 @@ TEST(Identify, DynamicStageRecoversTheMaterialFromANoiseFreeRecord) {
     const double w = 2 * M_PI * r.modal_damping[static_cast<std::size_t>(i)].frequency_hz;
     EXPECT_NEAR(r.modal_damping[static_cast<std::size_t>(i)].damping_ratio / zeta(truth.robot.material, w), 1.0, 0.02) << i;
   }
-  EXPECT_TRUE(r.parameters[1].fixed);
-  EXPECT_EQ(r.parameters[1].stage, "");
-  EXPECT_EQ(r.parameters[1].value, 0.45);
+  EXPECT_TRUE(r.parameters[1].identifiable);
+  EXPECT_EQ(r.parameters[1].stage, "dynamic");
   EXPECT_LT(r.marker_rms_m, 2e-5);
   EXPECT_LT(r.holdout_marker_rms_m, 2e-5);
   // The camera found: the joint fit's pose is the truth's inverse.

@@ -2,9 +2,11 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <string>
 #include <utility>
 
+#include "linalg/dense_algebra.hpp"
 #include "marker_fit.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/modes.hpp"
@@ -156,25 +158,70 @@ class Modal final : public MarkerModel {
     Eigen::MatrixXd Tm, Lu, Su;
   };
 
-  const ModalBasis& basis_at(double nu) {
-    for (const ModalBasis& b : cache_)
-      if (b.nu == nu) return b;
+  /// The Ritz subspace the modes at nu are found in: V (n x c, orthonormal) spans, at its centre
+  /// nu_c, the lowest modes Phi, the static response X = K_1^-1 [B, G_1 g], and K_1^-1 K_mu Phi,
+  /// K_1^-1 K_mu X. Since K_1(nu) = lambda(nu) K_lambda + mu(nu) K_mu is a combination of K_1(nu_c)
+  /// and K_mu, the last two are the first-order change of Phi and X with nu: near nu_c the modes
+  /// and the static response in the subspace are exact to second order in nu - nu_c, and at nu_c
+  /// the full model's. One factor and one Lanczos run per centre instead of per value of nu.
+  struct Subspace {
+    double nu;
+    Eigen::MatrixXd V, TV, VtLoads, M;  // V, T V, V^T [B, G_1 g], V^T M_1 V
+  };
+
+  /// The subspace is re-centred when nu moves further than this from its centre; a fit's
+  /// central differences in nu (steps far below it) stay in one subspace, so they are consistent.
+  static constexpr double kRecentre = 0.02;
+
+  const Subspace& subspace_near(double nu) {
+    if (subspace_ && std::abs(nu - subspace_->nu) <= kRecentre) return *subspace_;
     const SparseMatrix K1 = basis_.K(1.0, nu);
     ModeSolver solver(K1, basis_.M_1);
     const int n = static_cast<int>(K1.rows());
+    const Eigen::MatrixXd Phi = solver.grow(std::min(modes_ + 4, n - 1)).shapes;
+    const Eigen::MatrixXd X = solver.solve(loads_);
+    Eigen::MatrixXd W(n, 2 * (Phi.cols() + X.cols()));
+    W << Phi, X, solver.solve(Eigen::MatrixXd(basis_.K_mu * Phi)), solver.solve(Eigen::MatrixXd(basis_.K_mu * X));
+    // An orthonormal basis of the columns' span from their Gram matrix W^T W = Q D Q^T: V = W Q D^-1/2
+    // over the directions with D above 1e-12 of its largest (nearly dependent ones dropped).
+    for (Eigen::Index j = 0; j < W.cols(); ++j) W.col(j).normalize();
+    const dense_algebra::SymmetricEigen gram = dense_algebra::symmetric_eigen(W.transpose() * W);
+    Eigen::Index drop = 0;
+    while (drop < gram.values.size() && gram.values[drop] <= 1e-12 * gram.values.maxCoeff()) ++drop;
+    const Eigen::Index c = gram.values.size() - drop;
+    Subspace sub;
+    sub.nu = nu;
+    sub.V = W * (gram.vectors.rightCols(c) * gram.values.tail(c).cwiseSqrt().cwiseInverse().asDiagonal());
+    sub.TV = T_ * sub.V;
+    sub.VtLoads = sub.V.transpose() * loads_;
+    sub.M = sub.V.transpose() * (basis_.M_1 * sub.V);
+    subspace_ = std::move(sub);
+    cache_.clear();
+    return *subspace_;
+  }
+
+  const ModalBasis& basis_at(double nu) {
+    for (const ModalBasis& b : cache_)
+      if (b.nu == nu) return b;
+    const Subspace& sub = subspace_near(nu);
+    const Eigen::MatrixXd Kr = sub.V.transpose() * (basis_.K(1.0, nu) * sub.V);
+    const dense_algebra::SymmetricEigen eig = dense_algebra::generalized_symmetric_eigen(Kr, sub.M);
+    const dense_algebra::Cholesky Kr_factor(Kr);
+    if (!eig.ok || !Kr_factor.ok())
+      throw ModelError("identify: the modes of the model at poisson_ratio " + std::to_string(nu) + " were not found");
+    const Eigen::VectorXd& ev = eig.values;
     // Never split a group of (nearly) equal eigenvalues, a symmetric body's pair of bending modes:
     // which half would be kept is arbitrary, the pair's plane is not.
-    const Modes& m = solver.grow(std::min(modes_ + 4, n - 1));
-    Eigen::Index k = std::min<Eigen::Index>(modes_, m.eigenvalues.size());
-    while (k < m.eigenvalues.size() && m.eigenvalues[k] < 1.01 * m.eigenvalues[k - 1]) ++k;
+    Eigen::Index k = std::min<Eigen::Index>(modes_, ev.size());
+    while (k < ev.size() && ev[k] < 1.01 * ev[k - 1]) ++k;
     ModalBasis b;
     b.nu = nu;
-    b.lambda = m.eigenvalues.head(k);
-    const Eigen::MatrixXd Phi = m.shapes.leftCols(k);
+    b.lambda = ev.head(k);
+    const Eigen::MatrixXd Y = eig.vectors.leftCols(k);  // M_1-orthonormal: Phi = V Y
     const Eigen::Index q = U_.rows();
-    const Eigen::MatrixXd L = Phi.transpose() * loads_;  // k x (q + 1)
-    b.Tm = T_ * Phi;
-    const Eigen::MatrixXd S = T_ * solver.solve(loads_) - b.Tm * b.lambda.cwiseInverse().asDiagonal() * L;
+    const Eigen::MatrixXd L = Y.transpose() * sub.VtLoads;  // k x (q + 1)
+    b.Tm = sub.TV * Y;
+    const Eigen::MatrixXd S = sub.TV * Kr_factor.solve(sub.VtLoads) - b.Tm * b.lambda.cwiseInverse().asDiagonal() * L;
     b.Lu = L.leftCols(q) * U_;
     b.Lg = L.col(q);
     b.Su = S.leftCols(q) * Uf_;
@@ -192,6 +239,7 @@ class Modal final : public MarkerModel {
   int modes_;
   std::vector<Eigen::Index> frame_k_;
   std::vector<double> frame_w_;
+  std::optional<Subspace> subspace_;
   std::deque<ModalBasis> cache_;
   Eigen::MatrixXd Z_, Zf_;
 };
