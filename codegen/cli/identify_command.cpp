@@ -1,5 +1,5 @@
 // proprio identify ROBOT.yaml --markers FILE --marker-sites FILE --inputs FILE [--force-log FILE --case NAME]
-// [--stage static|dynamic|both] [--fix NAME=VALUE ...] [--marker-noise M] --out DIR [--json]:
+// [--rest FILE] [--stage static|dynamic|both] [--fix NAME=VALUE ...] [--marker-noise M] --out DIR [--json]:
 // the material fitted to motion-capture markers (thesis chapter 5, MATH.md §10; identify.hpp),
 // written as DIR/identified.yaml, DIR/report.json, DIR/residuals.csv and .png (docs/identify.md).
 #include <filesystem>
@@ -21,13 +21,15 @@ void add_identify_command(CLI::App& app) {
   auto inputs = std::make_shared<std::string>();
   auto force_log = std::make_shared<std::string>();
   auto force_case = std::make_shared<std::string>();
+  auto rest = std::make_shared<std::string>();
   auto stage = std::make_shared<std::string>("both");
   auto fixes = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto options = std::make_shared<codegen::IdentifyOptions>();
   cmd->add_option("robot", *robot_file, "robot file (YAML): its material is the prior and the fit's start")->required();
-  cmd->add_option("--markers", *markers, "marker record (TRC or CSV, camera frame; frame 0 at rest)")->required();
+  cmd->add_option("--markers", *markers, "marker record (TRC or CSV, camera frame; frame 0 at rest unless --rest)")->required();
+  cmd->add_option("--rest", *rest, "marker record of the robot at rest, no inputs, same camera: the registration's rest frame");
   cmd->add_option("--marker-sites", *sites, "the markers' sites on the body (marker-sites file)")->required();
   cmd->add_option("--inputs", *inputs, "sensor log whose chamber pressures drive the model")->required();
   cmd->add_option("--force-log", *force_log, "force sensor log (N, model frame) pressing contact case --case");
@@ -59,6 +61,7 @@ void add_identify_command(CLI::App& app) {
     show_progress("reading " + *markers);
     record.markers = codegen::read_markers(*markers);
     record.sites = codegen::read_marker_sites(*sites);
+    if (!rest->empty()) record.rest = codegen::read_markers(*rest);
     record.inputs = codegen::read_sensor_log(*inputs, robot);
     if (!force_log->empty()) {
       if (force_case->empty()) throw codegen::Error("--force-log needs --case NAME: the contact case it presses");

@@ -190,15 +190,21 @@ IdentificationRecord static_record(const Robot& truth, double noise) {
   return rec;
 }
 
+/// The static stage on exact frames: a small given marker noise, every frame fitted.
+IdentifyOptions exact_static_options() {
+  IdentifyOptions o;
+  o.stage = IdentifyStage::static_only;
+  o.marker_noise = 1e-5;
+  o.holdout_fraction = 0.0;
+  return o;
+}
+
 TEST(Identify, StaticStageOnStaticFramesFindsEAndRhoThroughGravity) {
   const Robot truth = robot_model();
   const IdentificationRecord rec = static_record(truth, 0.0);
   const Material prior = wrong_prior(truth.robot.material);
   const Robot start = robot_model(&prior);
-  IdentifyOptions o;
-  o.stage = IdentifyStage::static_only;
-  o.marker_noise = 1e-5;
-  o.holdout_fraction = 0.0;
+  const IdentifyOptions o = exact_static_options();
   const IdentificationResult r = identify(start.robot, start.model, rec, o);
   EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 1e-4);
   EXPECT_NEAR(r.material.poisson_ratio, 0.45, 1e-3);
@@ -211,6 +217,44 @@ TEST(Identify, StaticStageOnStaticFramesFindsEAndRhoThroughGravity) {
   // Damping is not a static-stage parameter: the prior, not judged.
   EXPECT_EQ(r.parameters[3].value, prior.rayleigh_mass);
   EXPECT_TRUE(std::isnan(r.parameters[3].relative_std));
+}
+
+TEST(Identify, ARestRecordRegistersARecordThatStartsDeformed) {
+  // The record from its 11th frame on, under the full tip force; the rest record (--rest FILE) is
+  // its frame at rest, seen 4 times with noise that the mean takes down. Registered on it, the
+  // record that starts deformed registers as the whole record does on its frame 0 (what is left
+  // is the prior's wrong gravity sag); registered on its own first frame, the prior's wrong
+  // deflection there is left in the camera fit too.
+  const Robot truth = robot_model();
+  const IdentificationRecord full = static_record(truth, 0.0);
+  IdentificationRecord rec = full;
+  rec.markers.t.erase(rec.markers.t.begin(), rec.markers.t.begin() + 10);
+  rec.markers.positions = full.markers.positions.rightCols(21).eval();
+  MarkerRecord rest;
+  rest.markers = full.markers.markers;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 2e-7);
+  for (int k = 0; k < 4; ++k) rest.t.push_back(0.1 * k);
+  rest.positions = full.markers.positions.col(0).replicate(1, 4).unaryExpr([&](double v) { return v + n(rng); });
+  const Material prior = wrong_prior(truth.robot.material);
+  const Robot start = robot_model(&prior);
+  const IdentifyOptions o = exact_static_options();
+  const IdentificationResult whole = identify(start.robot, start.model, full, o);
+  const IdentificationResult without = identify(start.robot, start.model, rec, o);
+  rec.rest = rest;
+  const IdentificationResult with = identify(start.robot, start.model, rec, o);
+  EXPECT_NEAR(with.registration_rms_m, whole.registration_rms_m, 3e-7);
+  EXPECT_GT(without.registration_rms_m, 1.5 * with.registration_rms_m);
+  EXPECT_NEAR(with.material.youngs_modulus / 1e5, 1.0, 1e-3);
+  EXPECT_NEAR(with.material.density / 1070, 1.0, 1e-2);
+  ASSERT_EQ(with.registration.residual.size(), 8u);  // per marker of the record
+
+  // a rest record that sees two of the record's markers cannot register
+  rec.rest->markers = {"m1", "m2", "x", "y", "z", "u", "v", "w"};
+  EXPECT_EQ(error_message([&] { identify(start.robot, start.model, rec, o); }),
+            "marker registration: 2 markers seen in rest frame 0, at least 3 needed");
+  rec.rest = MarkerRecord{};
+  EXPECT_EQ(error_message([&] { identify(start.robot, start.model, rec, o); }), "the rest record: no frames, so no rest frame");
 }
 
 TEST(Identify, ParameterTheRecordCannotInformIsHeldAtItsPrior) {

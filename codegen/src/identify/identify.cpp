@@ -161,22 +161,39 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   // The camera-to-model map on the rest frame, against the sites where the model puts them at rest:
   // under gravity the rest shape is not the mesh's, and its sag scales as rho / E, which the prior
   // may have wrong by a factor; the scale of the prior's rest displacement that registers best wins.
+  // The rest frame is the record's (the prior's displacement there, its inputs included), or the
+  // mean of a separate rest record (the prior's displacement under gravity alone).
   Eigen::MatrixXd D;
   marker_model->predict(theta, D);
-  const auto rest = static_cast<Eigen::Index>(options.registration.frame);
+  RegistrationOptions registration = options.registration;
+  MarkerRecord rest_record;
+  Eigen::VectorXd rest_displacement = Eigen::VectorXd::Zero(3 * m);
+  if (record.rest) {
+    rest_record = rest_frame(*record.rest, markers.markers, "the rest record");
+    registration.frame = 0;
+    if (gravity.squaredNorm() > 0.0) {
+      identify_detail::InputSamples none = inputs;
+      none.u.setZero();
+      Eigen::MatrixXd G;
+      identify_detail::quasi_static_model(basis, B, gravity, T, none, {none.t0})->predict(theta, G);
+      rest_displacement = G.col(0);
+    }
+  } else if (static_cast<Eigen::Index>(registration.frame) < D.cols()) {
+    rest_displacement = D.col(static_cast<Eigen::Index>(registration.frame));
+  }
+  const MarkerRecord& rest = record.rest ? rest_record : markers;
   std::optional<Registration> best;
   std::string first_error;
   for (const double scale : {1.0, 0.0, 0.5, 2.0, 0.25, 4.0}) {
     std::vector<MarkerSite> rest_sites = sites;
-    if (rest < D.cols())
-      for (int j = 0; j < m; ++j) rest_sites[static_cast<std::size_t>(j)].at += scale * D.block<3, 1>(3 * j, rest);
+    for (int j = 0; j < m; ++j) rest_sites[static_cast<std::size_t>(j)].at += scale * rest_displacement.segment<3>(3 * j);
     try {
-      Registration r = register_markers(markers, rest_sites, options.registration);
+      Registration r = register_markers(rest, rest_sites, registration);
       if (!best || r.rms < best->rms) best = std::move(r);
     } catch (const RecordingError& e) {
       if (first_error.empty()) first_error = e.what();
     }
-    if (D.cols() == 0 || D.col(std::min(rest, D.cols() - 1)).squaredNorm() == 0.0) break;  // nothing to scale
+    if (rest_displacement.squaredNorm() == 0.0) break;  // nothing to scale
   }
   if (!best) throw RecordingError(first_error);
   result.registration = *best;

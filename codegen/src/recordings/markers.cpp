@@ -204,4 +204,18 @@ void write_markers(const std::filesystem::path& file, const MarkerRecord& rec) {
   recordings::write_text(file, text);
 }
 
+Eigen::VectorXd rest_mean(const Eigen::MatrixXd& columns) {
+  Eigen::VectorXd mean = Eigen::VectorXd::Constant(columns.rows(), std::nan(""));
+  for (Eigen::Index b = 0; b + 3 <= columns.rows(); b += 3) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Index count = 0;
+    for (Eigen::Index k = 0; k < columns.cols(); ++k) {
+      const Eigen::Vector3d v = columns.col(k).segment<3>(b);
+      if (v.allFinite()) sum += v, ++count;
+    }
+    if (count > 0) mean.segment<3>(b) = sum / static_cast<double>(count);
+  }
+  return mean;
+}
+
 }  // namespace proprio::codegen

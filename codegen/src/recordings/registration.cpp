@@ -205,6 +205,21 @@ Registration register_markers(const MarkerRecord& record, const std::vector<Mark
   return reg;
 }
 
+MarkerRecord rest_frame(const MarkerRecord& rest, const std::vector<std::string>& markers, const std::string& source) {
+  if (rest.frames() == 0) throw RecordingError(source + ": no frames, so no rest frame");
+  const Eigen::VectorXd mean = rest_mean(rest.positions);
+  MarkerRecord out;
+  out.markers = markers;
+  out.t = {rest.t.front()};
+  out.positions = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(3 * markers.size()), std::nan(""));
+  for (std::size_t j = 0; j < markers.size(); ++j) {
+    const auto it = std::find(rest.markers.begin(), rest.markers.end(), markers[j]);
+    if (it != rest.markers.end())
+      out.positions.col(0).segment<3>(static_cast<Eigen::Index>(3 * j)) = mean.segment<3>(3 * (it - rest.markers.begin()));
+  }
+  return out;
+}
+
 std::vector<MarkerSite> spread_marker_sites(const FemModel& model, int count) {
   const Mesh& mesh = model.mesh;
   std::vector<char> candidate(static_cast<std::size_t>(mesh.node_count()), 0);

@@ -27,6 +27,10 @@ struct IdentificationRecord {
   SensorLog inputs;               ///< its `<chamber>.p` columns are used (a missing sample: interpolated)
   std::optional<ForceLog> force;  ///< N, in the model's frame, on contact case `force_case`
   std::string force_case;
+  /// A separate rest record (`--rest FILE`): markers of the robot at rest with no inputs, in the
+  /// same camera. The registration is then on its mean frame (rest_frame()) and `markers` may
+  /// start deformed; without it, on frame `registration.frame` of `markers`.
+  std::optional<MarkerRecord> rest;
 };
 
 /// static: E, nu, rho (rho only through gravity) with the quasi-static model
@@ -99,7 +103,8 @@ struct IdentificationResult {
 
 /// Identify `robot`'s material (the prior, and the model assembled from it, `model`) from `record`.
 /// Throws RecordingError naming the file and what is wrong (a marker without a site, inputs that
-/// do not cover the markers' times, a force log without a contact case), Error for an unknown
+/// do not cover the markers' times, a force log without a contact case, fewer than 3 markers seen
+/// in the rest frame), Error for an unknown
 /// parameter name or a fixed value out of range.
 IdentificationResult identify(const RobotSpec& robot, const FemModel& model, const IdentificationRecord& record,
                               const IdentifyOptions& options = {});

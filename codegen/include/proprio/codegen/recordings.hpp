@@ -118,6 +118,13 @@ struct MarkerRecord {
   std::size_t frames() const { return t.size(); }
 };
 
+/// A record of the robot at rest (`--rest FILE`) reduced to the one reading it stands for: the mean
+/// of each 3-row block of `columns` (3k x samples: an IMU's accelerometer, a marker's position)
+/// over the samples where that block is finite (a missing cell leaves the sample out); NaN for a
+/// block finite in no sample. The sensor log's for ImuLogFrontEnd::set_rest(), the markers' for
+/// rest_frame() (registration.hpp).
+Eigen::VectorXd rest_mean(const Eigen::MatrixXd& columns);
+
 /// Markers from a TRC file (tab-separated, `PathFileType` first, `Units` mm or m) or a CSV table
 /// (`t, <marker>.x, .y, .z`, metres), told apart by the first cell. Throws RecordingError naming
 /// the file, line and column: a header key missing or malformed, a wrong units keyword, a marker

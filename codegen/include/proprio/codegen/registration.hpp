@@ -63,6 +63,13 @@ struct Registration {
 Registration register_markers(const MarkerRecord& record, const std::vector<MarkerSite>& sites,
                               const RegistrationOptions& options = {});
 
+/// A marker record of the robot at rest (`--rest FILE`, the same camera) as the one rest frame
+/// register_markers() takes (its frame 0): each of `markers` (the registered record's, in its
+/// order) at its mean position over the frames that see it (rest_mean()), NaN for a marker the
+/// rest record never sees or does not have. Averaging takes the markers' noise down by the square
+/// root of the frames. Throws RecordingError naming `source` for a record without frames.
+MarkerRecord rest_frame(const MarkerRecord& rest, const std::vector<std::string>& markers, const std::string& source);
+
 /// `count` marker sites spread over the body's surface: boundary vertices not clamped, the first
 /// the farthest from the clamped nodes' centroid, each next the farthest from those chosen
 /// (deterministic). Named m1, m2, ... Throws ModelError when the surface has fewer such vertices.
