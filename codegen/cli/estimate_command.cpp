@@ -1,5 +1,5 @@
 // proprio estimate ROBOT.yaml --log FILE|- [--case NAME | --moving] [--strategy S] [--markers FILE --marker-sites FILE]
-//                  [--force-log FILE] [--rest FILE] [--out DIR] [--vtu-frames N] [--json]
+//                  [--force-log FILE] [--rest FILE] [--tilt-gain G] [--out DIR] [--vtu-frames N] [--json]
 // Replay (docs/replay.md): a recorded sensor log through the online raw-IMU helper and the
 // run-time-sized estimator of one contact case, built from the same reduction as `proprio
 // generate`'s types (replay.hpp); with markers and a force log, the estimates checked against them.
@@ -29,6 +29,9 @@ void add_estimate_command(CLI::App& app) {
   cmd->add_option("--marker-sites", req->marker_sites, "the markers' sites on the body (marker-sites file)");
   cmd->add_option("--force-log", req->force_log, "force sensor's log (t, fx, fy, fz) on the contact case");
   cmd->add_option("--rest", req->rest, "a sensor log of the robot at rest: the IMUs' rest orientations, for a log that starts deformed");
+  cmd->add_option("--tilt-gain", req->tilt_gain, "the IMU attitude filters' tilt correction gain (1/s; the demo's PneuNet: 0.5)")
+      ->check(finite_number(0.0, Bound::inclusive))
+      ->capture_default_str();
   cmd->add_option("--out", *out, "output folder (estimates.csv, report.json, ...); with --log -, report.json only");
   cmd->add_option("--vtu-frames", req->vtu_frames, "about this many estimated shapes in shapes.pvd (0 = none)")
       ->check(whole_number(0))
@@ -62,6 +65,7 @@ void add_estimate_command(CLI::App& app) {
       return;
     }
     s = codegen::replay_to_directory(g, model, *req, *out);
+    for (const std::string& w : s.warnings) std::cerr << "proprio estimate: warning: " << w << "\n";
     if (*json) {
       std::cout << codegen::replay_report_json(s) << "\n";
       return;

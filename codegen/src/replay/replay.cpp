@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/number_text.hpp"
+#include "proprio/codegen/plot.hpp"
 #include "proprio/codegen/registration.hpp"
 #include "proprio/codegen/runtime_model.hpp"
 #include "proprio/codegen/vtu.hpp"
@@ -37,17 +38,12 @@ ImuLogFrontEnd::ImuLogFrontEnd(const std::vector<ImuPlate>& plates, bool rates, 
 void ImuLogFrontEnd::set_rest(const SensorLog& rest, const std::string& source) {
   if (rest.accel.rows() != 3 * imus()) throw Error("replay: the rest record has another number of IMUs");
   rest_.clear();
+  const Eigen::VectorXd mean = rest_mean(rest.accel);
   for (int i = 0; i < imus(); ++i) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int count = 0;
-    for (Eigen::Index k = 0; k < rest.accel.cols(); ++k) {
-      const Eigen::Vector3d a = rest.accel.col(k).segment<3>(3 * i), g = rest.gyro.col(k).segment<3>(3 * i);
-      if (a.allFinite() && g.allFinite()) sum += a, ++count;
-    }
     ImuAttitudeFilter f;
-    if (count == 0 || f.init_from_accel(sum / count, 0.0, filter_) != Status::ok)
+    if (!mean.segment<3>(3 * i).allFinite() || f.init_from_accel(mean.segment<3>(3 * i), 0.0, filter_) != Status::ok)
       throw RecordingError(source + ": IMU `" + rest.imus[static_cast<std::size_t>(i)] +
-                           "` has no complete sample with a nonzero accelerometer reading, so no rest orientation");
+                           "` has no sample with a nonzero accelerometer reading, so no rest orientation");
     rest_.push_back(f.orientation());
   }
 }
@@ -283,6 +279,35 @@ double half_median_period(const std::vector<double>& t) {
   return 0.5 * d[d.size() / 2];
 }
 
+ImuFilterOptions filter_options(const ReplayRequest& request) {
+  ImuFilterOptions o;
+  o.tilt_gain = request.tilt_gain;
+  return o;
+}
+
+// DIR/replay.png: the estimated contact force per component against the force sensor's, and the
+// markers' error per frame, the panels of what was given.
+std::filesystem::path replay_plot(const std::filesystem::path& dir, const std::string& contact_case, const std::vector<double>& t,
+                                  const Eigen::Matrix3Xd& force, const ForceLog* sensor, const Curve& marker_error) {
+  std::vector<Panel> panels;
+  for (int c = 0; c < 3; ++c) {
+    Panel p{std::string("f") + "xyz"[c] + " (N)", {}};
+    if (sensor) {
+      Curve measured{"force sensor", {}, {}, "lines lw 2"};
+      for (std::size_t j = 0; j < sensor->samples(); ++j)
+        if (std::isfinite(sensor->force(c, static_cast<Eigen::Index>(j))))
+          measured.x.push_back(sensor->t[j]), measured.y.push_back(sensor->force(c, static_cast<Eigen::Index>(j)));
+      p.curves.push_back(std::move(measured));
+    }
+    Curve estimated{"estimated", t, std::vector<double>(t.size()), "lines"};
+    for (std::size_t k = 0; k < t.size(); ++k) estimated.y[k] = force(c, static_cast<Eigen::Index>(k));
+    p.curves.push_back(std::move(estimated));
+    panels.push_back(std::move(p));
+  }
+  if (!marker_error.x.empty()) panels.push_back({"marker error (mm)", {marker_error}});
+  return plot(dir, "replay", "proprio estimate: contact case " + contact_case, "t (s)", panels);
+}
+
 }  // namespace
 
 ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& model, const ReplayRequest& request,
@@ -299,7 +324,7 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
   }
   std::optional<ForceLog> force_log;
   if (!request.force_log.empty()) force_log = read_force_log(request.force_log);
-  CaseReplay replay(robot, name, request.strategy);
+  CaseReplay replay(robot, name, request.strategy, filter_options(request));
   if (!request.rest.empty()) replay.set_rest(read_sensor_log(request.rest, robot.robot), request.rest.string());
   std::optional<Registration> registration;
   SparseMatrix Tm;
@@ -334,6 +359,7 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
   out.files.push_back(dir / "estimates.csv");
 
   const double half = half_median_period(log.t);
+  Curve marker_error{"estimated against measured", {}, {}, "points pt 7 ps 0.3"};  // per marker frame, RMS over its markers (mm)
   if (markers) {
     out.registration_rms_m = registration->rms;
     MarkerRecord estimated;
@@ -346,14 +372,22 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
       if (!k) continue;
       const Eigen::VectorXd u = Tm * (replay.U1() * xi.col(static_cast<Eigen::Index>(*k)));
       Eigen::VectorXd p(u.size());
+      double frame_sum2 = 0.0;
+      std::size_t frame_count = 0;
       for (std::size_t j = 0; j < record_sites.size(); ++j) {
         const auto J = static_cast<Eigen::Index>(3 * j);
         p.segment<3>(J) = record_sites[j].at + u.segment<3>(J);
         const Eigen::Vector3d seen = markers->positions.col(static_cast<Eigen::Index>(f)).segment<3>(J);
         if (!registration->inlier[j] || !seen.allFinite()) continue;
-        sum2 += (registration->camera_to_model.apply(seen) - p.segment<3>(J)).squaredNorm();
-        ++count;
+        frame_sum2 += (registration->camera_to_model.apply(seen) - p.segment<3>(J)).squaredNorm();
+        ++frame_count;
       }
+      if (frame_count > 0) {
+        marker_error.x.push_back(markers->t[f]);
+        marker_error.y.push_back(1e3 * std::sqrt(frame_sum2 / static_cast<double>(frame_count)));
+      }
+      sum2 += frame_sum2;
+      count += frame_count;
       estimated.t.push_back(markers->t[f]);
       columns.push_back(p);
     }
@@ -386,6 +420,11 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
     out.force_axis_rms_error_n = (err2 / c).cwiseSqrt();
     out.force_axis_rms_n = (true2 / c).cwiseSqrt();
   }
+  try {
+    out.files.push_back(replay_plot(dir, name, log.t, force, force_log ? &*force_log : nullptr, marker_error));
+  } catch (const Error& e) {
+    out.warnings.push_back(std::string("no plot: ") + e.what());  // the numbers stand
+  }
   if (request.vtu_frames > 0) {
     const std::filesystem::path shapes = dir / "shapes";
     std::filesystem::create_directories(shapes);
@@ -408,7 +447,7 @@ ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& m
 ReplaySummary replay_stream(const GeneratedRobot& robot, const ReplayRequest& request, std::istream& in,
                             const std::string& source, std::ostream& out) {
   const std::string contact_case = replay_case(robot.robot, request);
-  CaseReplay replay(robot, contact_case, request.strategy);
+  CaseReplay replay(robot, contact_case, request.strategy, filter_options(request));
   if (!request.rest.empty()) replay.set_rest(read_sensor_log(request.rest, robot.robot), request.rest.string());
   SensorLogReader reader(in, source, robot.robot);
   out << estimates_header(replay) << std::endl;  // std::endl: a robot's pipe reads each line as it comes

@@ -41,11 +41,11 @@ class ImuLogFrontEnd {
   ImuMask mask() const { return mask_; }
   int imus() const { return static_cast<int>(trackers_.size()); }
   /// The rest orientations from `rest`, a sensor log of the robot at rest (`--rest FILE`): each
-  /// IMU's tilt from its mean accelerometer reading over its complete samples, heading 0. The
+  /// IMU's tilt from its mean accelerometer reading (rest_mean()), heading 0. The
   /// replayed log may then start deformed: each attitude filter starts at the tilt of its IMU's
   /// first complete sample, and the measurements stay relative to rest (ImuPlateTracker's
   /// two-orientation init). Before the first sample only; throws RecordingError naming an IMU
-  /// without a complete sample in `rest`.
+  /// without an accelerometer sample in `rest`.
   void set_rest(const SensorLog& rest, const std::string& source);
 
  private:
@@ -129,6 +129,7 @@ struct ReplayRequest {
   std::filesystem::path markers, marker_sites;  ///< both or neither
   std::filesystem::path force_log;
   std::filesystem::path rest;  ///< a sensor log at rest, for a log that starts deformed (ImuLogFrontEnd::set_rest())
+  double tilt_gain = ImuFilterOptions{}.tilt_gain;  ///< 1/s, the attitude filters' accelerometer correction (imu.hpp)
   long vtu_frames = 50;      ///< about this many shapes in the VTU series (0: none)
 };
 
@@ -149,6 +150,7 @@ struct ReplaySummary {
   std::optional<Eigen::Vector3d> force_axis_rms_error_n;  ///< per component x, y, z
   std::optional<Eigen::Vector3d> force_axis_rms_n;        ///< the true force's RMS per component
   std::vector<std::filesystem::path> files;  ///< written
+  std::vector<std::string> warnings;         ///< what could not be written (the plot without gnuplot), the numbers standing
 };
 
 /// The contact case a request runs: `contact_case`, or the robot's only case. Checks the request
@@ -165,8 +167,10 @@ std::string estimates_row(const CaseReplay& replay, const ReplayStep& step);
 /// `proprio estimate ROBOT --log FILE --out DIR`: reads the log (and the markers, marker sites and
 /// force log when given; RecordingError naming file, line and column), replays it, writes
 /// DIR/estimates.csv, with markers DIR/markers_estimated.csv (model frame; TRC when
-/// `request.markers` is one), DIR/shapes.pvd with DIR/shapes/ (the estimated shape U_1 xi on the
-/// mesh), DIR/report.json. `model` is the one `robot` was generated from.
+/// `request.markers` is one), DIR/replay.png (the estimated force against the force sensor's, the
+/// markers' error per frame; plot.hpp, a warning in the summary without gnuplot), DIR/shapes.pvd
+/// with DIR/shapes/ (the estimated shape U_1 xi on the mesh), DIR/report.json. `model` is the one
+/// `robot` was generated from.
 ReplaySummary replay_to_directory(const GeneratedRobot& robot, const FemModel& model, const ReplayRequest& request,
                                   const std::filesystem::path& dir);
 
