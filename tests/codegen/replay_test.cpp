@@ -1,15 +1,19 @@
 // Replay (codegen/src/replay, docs/replay.md): a synthetic record of a small cantilever, written
 // by simulate, read back and run through `proprio estimate`'s path; the stream mode gives the file
-// mode's rows; masked samples, bad records and bad requests.
+// mode's rows; masked samples, bad records and bad requests. ReplayChainLong: the whole chain on
+// the built-in bar, simulate -> identify -> generate -> replay (minutes; label `long`).
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/identify.hpp"
+#include "proprio/codegen/reduce.hpp"
 #include "proprio/codegen/registration.hpp"
 #include "proprio/codegen/replay.hpp"
 #include "proprio/codegen/simulate.hpp"
@@ -117,6 +121,10 @@ TEST_F(Replay, SimulateThenEstimateWritesTheEstimatesAndComparesWithMarkersAndFo
   const pc::MarkerRecord estimated = pc::read_markers(out / "markers_estimated.trc");
   EXPECT_EQ(estimated.markers, (std::vector<std::string>{"tip", "top", "mid", "low"}));
   EXPECT_TRUE(std::filesystem::exists(out / "shapes" / "step_000000.vtu"));
+  // the plot of the estimates against the force sensor and the markers, a PNG
+  EXPECT_TRUE(s.warnings.empty()) << s.warnings.front();
+  EXPECT_EQ(read_text(out / "replay.png").substr(0, 4), "\x89PNG");
+  EXPECT_NE(read_text(out / "replay.gp").find("marker error (mm)"), std::string::npos);
   // the same log from standard input: one line per line, the file's rows
   std::istringstream in(read_text(dir_ / "sensors.csv"));
   std::ostringstream estimates;
@@ -177,7 +185,7 @@ TEST_F(Replay, MissingCellsMaskTheirImuAndARestRecordLetsTheLogStartDeformed) {
   EXPECT_LT(y0.norm(), 1e-15);
   rest.accel.col(0).segment<3>(3).setConstant(std::nan(""));
   EXPECT_EQ(error_message([&] { with.set_rest(rest, "rest.csv"); }),
-            "rest.csv: IMU `b` has no complete sample with a nonzero accelerometer reading, so no rest orientation");
+            "rest.csv: IMU `b` has no sample with a nonzero accelerometer reading, so no rest orientation");
 }
 
 TEST_F(Replay, BadLogsAreRefusedWithFileLineAndColumn) {
@@ -227,6 +235,139 @@ TEST(ReplayRequest, BadRequestsAreRefusedByNameBeforeAnyWork) {
   half.markers = "markers.trc";
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, half); }), "--markers needs --marker-sites FILE");
   EXPECT_EQ(pc::replay_case(robot, request("mid")), "mid");
+}
+
+
+// ---- the chain closes (issue 22; docs/replay.md, "The chain closes") ---------------------------
+
+// A quasi-static synthetic record of the built-in bar pressed on `seg7`, the demo's static study's
+// load (docs/demo.md): each force component band-limited to 0.15 Hz by a 4th-order Butterworth (a
+// decade below the first mode, -80 dB there), RMS for a static tip deflection of about 5 % of
+// the length, starting from rest. `noisy`: markers as the issue's identification target has them
+// (0.5 mm noise, 5 % missing, a camera 10 degrees and 50 mm off); else exact markers in the
+// model's frame, whose replay error is then the estimator's alone.
+pc::SimulateSummary bar_record(const pc::RobotSpec& robot, const pc::FemModel& model, std::uint64_t seed, double duration,
+                               bool noisy, const std::filesystem::path& dir) {
+  pc::SimulateRequest r;
+  r.inputs.duration = duration;
+  r.inputs.seed = seed;
+  r.inputs.contact_schedule = {model.contact_index("seg7")};
+  r.inputs.force_cutoff_hz = 0.15;
+  r.inputs.force_filter_order = 4;
+  r.displacement_fraction = 0.05;
+  r.snapshot_count = 0;
+  r.sensor_log = dir / "sensors.csv";
+  r.force_log = dir / "force.csv";
+  r.markers = dir / "markers.trc";
+  r.marker_sites = pc::spread_marker_sites(model, 10);
+  r.marker_noise = noisy ? 0.5e-3 : 0.0;
+  r.marker_missing = noisy ? 0.05 : 0.0;
+  if (noisy) r.camera_to_model = pc::random_camera(10.0, 0.05, seed + 3);
+  return pc::simulate_to_directory(robot, model, r, dir / "truth");
+}
+
+struct ChainErrors {
+  double force = 0.0;  ///< relative RMS error of the force in the bending plane (x, y), the directions the IMUs see
+  double shape = 0.0;  ///< marker RMS error (m) against exact markers
+};
+
+// `robot_file` generated as `proprio estimate` does it (its reduction block; `max_order`, when
+// given, caps r instead), and records replayed on seg7.
+class ChainReplay {
+ public:
+  explicit ChainReplay(const std::filesystem::path& robot_file, std::optional<int> max_order = std::nullopt)
+      : model_(pc::load_model(robot_file, &robot_)), g_(pc::generate(robot_, model_, {}, options(robot_, max_order))) {}
+  ChainErrors replay(const std::filesystem::path& record, const std::filesystem::path& out) const {
+    pc::ReplayRequest r;
+    r.log = record / "sensors.csv";
+    r.contact_case = "seg7";
+    r.markers = record / "markers.trc";
+    r.marker_sites = record / "markers.trc.sites";
+    r.force_log = record / "force.csv";
+    r.vtu_frames = 0;
+    const pc::ReplaySummary s = pc::replay_to_directory(g_, model_, r, out);
+    const Eigen::Vector3d e = *s.force_axis_rms_error_n, f = *s.force_axis_rms_n;
+    return {e.head<2>().norm() / f.head<2>().norm(), *s.marker_rms_m};
+  }
+  /// seg7's reduced order, and the share of its Hankel values that r keeps (the energy criterion's).
+  int r() const { return g_.cases[7].model.r; }
+  double energy(int r) const {
+    const Eigen::VectorXd& h = g_.cases[7].model.hankel_values;
+    return h.head(r).sum() / h.sum();
+  }
+
+ private:
+  static pc::GenerateOptions options(const pc::RobotSpec& robot, std::optional<int> max_order) {
+    pc::GenerateOptions o;
+    if (max_order) {
+      o.reduction = pc::robot_reduction_options(robot);
+      o.reduction->reduction.max_order = *max_order;
+    }
+    return o;
+  }
+  pc::RobotSpec robot_;
+  pc::FemModel model_;
+  pc::GeneratedRobot g_;
+};
+
+// Simulate with the bar's true material; identify the material (static stage) from a prior 30-60 %
+// off on a 20 s record; write the identified robot file, generate from it and replay a second
+// record (another seed, not seen by the identification) through seg7's static estimator. The
+// prior's own estimator, on the same record, misses the true one's force error by far: the check
+// tells a wrong material. The identified material's estimator, at the true one's reduced order,
+// is within 1.5x of the true one's force and shape errors. Regenerated with the robot file's
+// reduction block as it is, its order differs (the energy criterion 0.999 keeps 0.99923 at r = 7
+// for the true material; with the prior's beta, which neither stage informs here, r = 8): printed,
+// not asserted, since that is issue 22's open part (docs/replay.md, "The chain closes").
+TEST(ReplayChainLong, MaterialIdentifiedFromAWrongPriorReplaysAsWellAsTheTrueOne) {
+  const std::filesystem::path bar = std::filesystem::path(PROPRIO_EXAMPLES_DIR) / "robots" / "bar.yaml";
+  const std::filesystem::path dir = proprio::test::scratch_folder("codegen_replay_test", "chain");
+  pc::RobotSpec robot;
+  const pc::FemModel model = pc::load_model(bar, &robot);
+  pc::Material wrong = robot.material;  // E +50 %, nu 0.3 for 0.45, rho -39 %, alpha +60 %, beta -50 %
+  wrong.youngs_modulus *= 1.5;
+  wrong.poisson_ratio = 0.3;
+  wrong.density *= 0.61;
+  wrong.rayleigh_mass *= 1.6;
+  wrong.rayleigh_stiffness *= 0.5;
+  pc::write_identified_robot(bar, wrong, dir / "prior.yaml");
+  pc::RobotSpec prior;
+  const pc::FemModel prior_model = pc::load_model(dir / "prior.yaml", &prior);
+  const ChainReplay truth_replay(bar), prior_replay(dir / "prior.yaml");
+  std::printf("seg7: r = %d (true material, %.5f of the Hankel values), %d (prior)\n", truth_replay.r(),
+              truth_replay.energy(truth_replay.r()), prior_replay.r());
+  std::printf("seed | E, nu identified | r, energy at r = 7 | force error: true, identified, same r, prior | "
+              "marker RMS (mm): true, identified, same r, prior\n");
+  // Seed 1 was the first tried (docs/replay.md); nothing was tuned on any seed.
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    const std::filesystem::path id = dir / ("identify_" + std::to_string(seed)), val = dir / ("validate_" + std::to_string(seed));
+    bar_record(robot, model, seed, 20.0, true, id);
+    bar_record(robot, model, seed + 100, 8.0, false, val);
+    pc::IdentificationRecord record;
+    record.markers = pc::read_markers(id / "markers.trc");
+    record.sites = pc::read_marker_sites(id / "markers.trc.sites");
+    record.inputs = pc::read_sensor_log(id / "sensors.csv", prior);
+    record.force = pc::read_force_log(id / "force.csv");
+    record.force_case = "seg7";
+    pc::IdentifyOptions options;
+    options.stage = pc::IdentifyStage::static_only;
+    const pc::IdentificationResult result = pc::identify(prior, prior_model, record, options);
+    pc::write_identified_robot(dir / "prior.yaml", result.material, id / "identified.yaml");
+
+    const ChainReplay identified(id / "identified.yaml"), pinned(id / "identified.yaml", truth_replay.r());
+    const ChainErrors t = truth_replay.replay(val, val / "true"), p = prior_replay.replay(val, val / "prior"),
+                      i = identified.replay(val, val / "identified"), s = pinned.replay(val, val / "same_r");
+    std::printf("%4d | %.4g, %.3f | %d, %.5f | %.4f %.4f %.4f %.4f | %.3f %.3f %.3f %.3f\n", static_cast<int>(seed),
+                result.material.youngs_modulus, result.material.poisson_ratio, identified.r(), identified.energy(7), t.force,
+                i.force, s.force, p.force, 1e3 * t.shape, 1e3 * i.shape, 1e3 * s.shape, 1e3 * p.shape);
+    std::fflush(stdout);
+    EXPECT_LE(s.force, 1.5 * t.force) << "seed " << seed;
+    EXPECT_LE(s.shape, 1.5 * t.shape) << "seed " << seed;
+    EXPECT_GT(p.force, 1.5 * t.force) << "seed " << seed;
+  }
+  std::filesystem::remove_all(dir);
+  std::error_code ignored;
+  std::filesystem::remove(dir.parent_path(), ignored);  // when no other test of this process left a folder there
 }
 
 }  // namespace
