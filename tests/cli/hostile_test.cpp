@@ -148,6 +148,7 @@ TEST(CliHostile, NumericOptionsOfEverySubCommand) {
        "--identifiable-fraction: must be a finite number > 0, got '0'"},
       {{"estimate", r, "--log", "l", "--vtu-frames", "-1"}, "--vtu-frames: must be a whole number >= 0, got '-1'"},
       {{"estimate", r, "--log", "l", "--vtu-frames", "1.5"}, "--vtu-frames: expected a whole number >= 0, got '1.5'"},
+      {{"estimate", r, "--log", "l", "--tilt-gain", "-1"}, "--tilt-gain: must be a finite number >= 0, got '-1'"},
   };
   expect_refused(cases, 105);
 }
