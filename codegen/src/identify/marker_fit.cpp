@@ -61,6 +61,7 @@ class SharedPrediction {
     const Theta t = Eigen::Map<const Theta>(theta);
     if (!have_jacobian_ || t != jacobian_at_) {
       Eigen::MatrixXd plus, minus;
+      model_.differentiate_at(t);
       for (int i = 0; i < kParameters; ++i) {
         if (!free_[static_cast<std::size_t>(i)]) {
           dD_[static_cast<std::size_t>(i)].setZero(D_.rows(), D_.cols());

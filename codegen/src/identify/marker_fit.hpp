@@ -42,6 +42,9 @@ class MarkerModel {
   virtual void predict(const Theta& theta, Eigen::MatrixXd& D) = 0;
   /// dD / dtheta_i in closed form, if the model has it (false: the fit takes central differences).
   virtual bool derivative(int /*i*/, const Theta& /*theta*/, Eigen::MatrixXd& /*dD*/) { return false; }
+  /// Called before the central differences at theta: a model that approximates about a centre
+  /// (modal_model()'s Ritz subspace) moves it here, so that theta +- h are in one approximation.
+  virtual void differentiate_at(const Theta& /*theta*/) {}
 };
 
 /// x(t) = K(E, nu)^-1 (B u(t) + rho G_1 g) / at the frames' times (MATH.md §10: static
@@ -54,7 +57,8 @@ std::unique_ptr<MarkerModel> quasi_static_model(const MaterialBasis& basis,
 ///   rho z'' + (alpha rho + beta E lambda_i) z' + E lambda_i z = Phi_1^T u,
 /// (Rayleigh damping keeps the modes decoupled, so this is the full-order PMI restricted to them,
 /// MATH.md §2), plus the static response of the other modes (K_1^-1 - Phi_1 Lambda^-1 Phi_1^T) u / E.
-/// Starts at the static equilibrium of the first sample. The modes are found once per value of nu.
+/// Starts at the static equilibrium of the first sample. The modes at nu are found in a Ritz
+/// subspace built at a nearby centre (marker_models.cpp).
 std::unique_ptr<MarkerModel> modal_model(const MaterialBasis& basis, const SparseMatrix& B, const Eigen::Vector3d& gravity,
                                          const SparseMatrix& T, const InputSamples& inputs,
                                          const std::vector<double>& frame_t, int modes);

@@ -149,6 +149,11 @@ class Modal final : public MarkerModel {
     D.colwise() += (rho / E) * b.Sg;
   }
 
+  void differentiate_at(const Theta& theta) override {
+    if (subspace_ && std::abs(theta[1] - subspace_->nu) > kRecentre / 2) subspace_.reset();
+    subspace_near(theta[1]);
+  }
+
  private:
   /// What the run needs of the modes of (K_1(nu), M_1): eigenvalues, marker rows T Phi, modal loads
   /// of the inputs and of gravity, and the other modes' static response at the frames.
@@ -169,9 +174,11 @@ class Modal final : public MarkerModel {
     Eigen::MatrixXd V, TV, VtLoads, M;  // V, T V, V^T [B, G_1 g], V^T M_1 V
   };
 
-  /// The subspace is re-centred when nu moves further than this from its centre; a fit's
-  /// central differences in nu (steps far below it) stay in one subspace, so they are consistent.
+  /// The subspace is re-centred when nu moves further than this from its centre, and at a point
+  /// where derivatives are taken (differentiate_at()) when it is half as far: the central
+  /// differences in nu (steps of 1e-5 nu) then stay in one subspace, where the model is smooth.
   static constexpr double kRecentre = 0.02;
+
 
   const Subspace& subspace_near(double nu) {
     if (subspace_ && std::abs(nu - subspace_->nu) <= kRecentre) return *subspace_;
