@@ -6,7 +6,8 @@ gravity with its own material (the truth), `proprio identify --stage dynamic` fi
 30-60 % wrong, and the result is checked against the truth: E within 2 %, rho within 5 %, the first
 two modal damping ratios within 5 %, and whether each 95 % interval covers the true value.
 
-    bench/codegen/identify_coverage.py --proprio build/proprio --seeds 1000 20 --work /tmp/coverage
+    bench/codegen/identify_coverage.py --proprio build/proprio --seeds 1000 20 --work /tmp/coverage \
+        [--case seg0] [--force-cutoff 5]
 
 Prints a markdown table (one row per seed) and a summary; --json FILE writes both. Nothing here is
 tuned: the recording's options are the ones docs/identify.md states, and the seeds are the caller's.
@@ -27,7 +28,7 @@ BAR = os.path.join(HERE, "..", "..", "examples", "robots", "bar.yaml")
 PRIOR = {"youngs_modulus": 9.0e5, "poisson_ratio": 0.3, "density": 650.0,
          "rayleigh_mass": 0.8, "rayleigh_stiffness": 0.001}
 GRAVITY = "gravity: [0, 0, -9.81]\n"
-RECORD = ["--duration", "5", "--force-cutoff", "5", "--marker-sites", "auto:10", "--marker-noise", "5e-4",
+RECORD = ["--duration", "5", "--marker-sites", "auto:10", "--marker-noise", "5e-4",
           "--marker-missing", "0.05", "--camera", "10,0.05"]
 NAMES = ["youngs_modulus", "poisson_ratio", "density", "rayleigh_mass", "rayleigh_stiffness"]
 
@@ -61,6 +62,8 @@ def main():
     ap.add_argument("--proprio", required=True, help="the proprio program")
     ap.add_argument("--seeds", nargs=2, type=int, metavar=("FIRST", "COUNT"), default=[1000, 20])
     ap.add_argument("--work", required=True, help="folder for the records and fits")
+    ap.add_argument("--case", default="seg0", help="the contact case the random force presses")
+    ap.add_argument("--force-cutoff", default="5", help="the force's band (Hz)")
     ap.add_argument("--json", help="also write the rows and the summary here")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -82,10 +85,10 @@ def main():
         rec, fit = os.path.join(a.work, "rec%d" % seed), os.path.join(a.work, "fit%d" % seed)
         markers, log, force = (os.path.join(rec, n) for n in ("markers.csv", "log.csv", "force.csv"))
         run([a.proprio, "simulate", truth_file, "--seed", str(seed), "--out", rec, "--markers", markers,
-             "--sensor-log", log, "--force-log", force] + RECORD)
+             "--sensor-log", log, "--force-log", force, "--case", a.case, "--force-cutoff", a.force_cutoff] + RECORD)
         t0 = time.time()
         run([a.proprio, "identify", prior_file, "--markers", markers, "--marker-sites", markers + ".sites",
-             "--inputs", log, "--force-log", force, "--case", "seg0", "--stage", "dynamic", "--out", fit, "--json"])
+             "--inputs", log, "--force-log", force, "--case", a.case, "--stage", "dynamic", "--out", fit, "--json"])
         wall = time.time() - t0
         report = json.load(open(os.path.join(fit, "report.json")))
         par = report["parameters"]
