@@ -289,6 +289,31 @@ TEST(Identify, ParameterTheRecordCannotInformIsHeldAtItsPrior) {
   }
 }
 
+TEST(Identify, AHeldPoissonRatioWidensTheOthersIntervalsToItsRange) {
+  // nu held at a wrong prior (0.3, truth 0.45; a strict identifiable fraction holds it) biases E:
+  // E's interval allows for nu anywhere in the robot file's range, so it still covers the truth.
+  Robot truth = robot_model();
+  truth.robot.gravity.reset();
+  truth.model.body_load.resize(0);
+  const IdentificationRecord rec = static_record(truth, 5e-4);
+  Material prior = wrong_prior(truth.robot.material);
+  prior.poisson_ratio = 0.3;
+  Robot start = robot_model(&prior);
+  start.robot.gravity.reset();
+  start.model.body_load.resize(0);
+  IdentifyOptions o;
+  o.stage = IdentifyStage::static_only;
+  o.identifiable_fraction = 0.05;
+  o.marker_noise = 5e-4;
+  const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  ASSERT_FALSE(r.parameters[1].identifiable) << r.parameters[1].relative_std << " " << r.parameters[0].relative_std;
+  const IdentifiedParameter& E = r.parameters[0];
+  ASSERT_TRUE(E.identifiable) << E.relative_std << " nu " << r.parameters[1].relative_std;
+  EXPECT_GT(std::abs(E.value / 1e5 - 1.0), 0.01) << E.value;  // biased by the held nu
+  EXPECT_LT(E.ci95_lo, 1e5);
+  EXPECT_GT(E.ci95_hi, 1e5);
+}
+
 TEST(Identify, ASwappedMarkerIsDownWeighted) {
   const Robot truth = robot_model();
   IdentificationRecord rec = record_of(truth.model, random_force(1.0, 20.0, 5, 0.002), 5, 1e-5, 3);

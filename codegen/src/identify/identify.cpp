@@ -218,14 +218,19 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
       settings.sigma = sigma;
       settings.robust_threshold = options.robust_threshold;
       settings.max_iterations = options.max_iterations;
+      // nu held because no record informed it is not known: the others' intervals allow for it
+      // anywhere in the robot file's range (a uniform distribution's standard deviation).
+      if (!wanted[1] && !fixed[1] && !result.parameters[1].identifiable)
+        settings.held_std[1] = (limits::poisson_max - limits::poisson_min) / std::sqrt(12.0);
       const identify_detail::FitResult fit = identify_detail::fit_markers(model_of_stage, fit_obs, m, theta, pose, settings);
       result.iterations += fit.iterations;
       theta = fit.theta;
       pose = fit.pose;
       weights = fit.marker_weight;
-      Eigen::Matrix<double, kParameters, kParameters> cov = fit.theta_covariance;
+      Eigen::Matrix<double, kParameters, kParameters> cov = fit.theta_covariance, cov_marginal = fit.theta_covariance_marginal;
       if (options.marker_noise <= 0.0) {
         cov *= (fit.sigma_estimate * fit.sigma_estimate) / (sigma * sigma);
+        cov_marginal *= (fit.sigma_estimate * fit.sigma_estimate) / (sigma * sigma);
         sigma = fit.sigma_estimate;
       }
       int worst = -1;
@@ -242,7 +247,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
         for (int i = 0; i < kParameters; ++i) {
           if (!wanted[static_cast<std::size_t>(i)]) continue;
           IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(i)];
-          const double sd = std::sqrt(std::max(cov(i, i), 0.0));
+          const double sd = std::sqrt(std::max(cov_marginal(i, i), 0.0));
           p.identifiable = true;
           p.stage = stage;
           p.relative_std = relative_std(theta, theta_prior, cov, i);

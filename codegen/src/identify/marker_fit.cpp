@@ -45,7 +45,10 @@ double step(const Theta& theta, int i) {
 /// Every marker's displacement at every frame for the last theta asked, and its derivatives.
 class SharedPrediction {
  public:
-  SharedPrediction(MarkerModel& model, const std::array<bool, kParameters>& free) : model_(model), free_(free) {}
+  /// `differentiated`: the parameters whose derivatives jacobian() takes (the free ones, and held
+  /// ones whose uncertainty the covariance allows for).
+  SharedPrediction(MarkerModel& model, const std::array<bool, kParameters>& differentiated)
+      : model_(model), free_(differentiated) {}
 
   const Eigen::MatrixXd& values(const double* theta) {
     const Theta t = Eigen::Map<const Theta>(theta);
@@ -146,7 +149,10 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observations, int markers,
                       const Theta& theta0, const RigidTransform& pose0, const FitSettings& settings) {
   if (observations.empty()) throw Error("identify: no marker observation to fit");
-  SharedPrediction shared(model, settings.free);
+  std::array<bool, kParameters> differentiated = settings.free;
+  for (int i = 0; i < kParameters; ++i)
+    differentiated[static_cast<std::size_t>(i)] = settings.free[static_cast<std::size_t>(i)] || settings.held_std[static_cast<std::size_t>(i)] > 0.0;
+  SharedPrediction shared(model, differentiated);
   Theta theta = theta0;
   double angle_axis[3], translation[3] = {pose0.translation.x(), pose0.translation.y(), pose0.translation.z()};
   const Eigen::Matrix3d R0 = pose0.rotation;  // column-major, as ceres::RotationMatrixToAngleAxis reads it
@@ -228,29 +234,44 @@ FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observ
   for (bool f : settings.free) free_count += f ? 1 : 0;
   out.sigma_estimate = inlier_n > free_count ? std::sqrt(inlier_ss / (inlier_n - free_count)) : settings.sigma;
 
-  // Covariance of the free entries: the pseudo-inverse on the free block (held rows are zero).
-  std::vector<int> idx;
-  for (int i = 0; i < np; ++i)
-    if (i >= kParameters || settings.free[static_cast<std::size_t>(i)]) idx.push_back(i);
-  Eigen::MatrixXd Ff(idx.size(), idx.size());
-  for (std::size_t r = 0; r < idx.size(); ++r)
-    for (std::size_t c = 0; c < idx.size(); ++c) Ff(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = F(idx[r], idx[c]);
-  // Scale to unit diagonal so that the eigenvalue cut is about information, not units.
-  const Eigen::VectorXd scale = Ff.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd Fs = scale.asDiagonal() * Ff * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Fs);
-  const double cut = 1e-12 * eig.eigenvalues().cwiseAbs().maxCoeff();
-  Eigen::VectorXd inv = eig.eigenvalues();
-  // A direction the data do not inform gets a variance of 10^12 of the best-informed one's: large
-  // enough that the parameters along it are judged not identifiable, finite so no NaN spreads.
-  for (Eigen::Index i = 0; i < inv.size(); ++i) inv[i] = 1.0 / std::max(inv[i], cut);
-  const Eigen::MatrixXd cov = scale.asDiagonal() * eig.eigenvectors() * inv.asDiagonal() *
-                              eig.eigenvectors().transpose() * scale.asDiagonal();
-  out.theta_covariance.setZero();
-  for (std::size_t r = 0; r < idx.size(); ++r)
-    for (std::size_t c = 0; c < idx.size(); ++c)
-      if (idx[r] < kParameters && idx[c] < kParameters)
-        out.theta_covariance(idx[r], idx[c]) = cov(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+  // Covariance of the free entries: the pseudo-inverse on the free block (held rows are zero);
+  // marginal: on the free and the uncertain held entries, these with their prior information.
+  const auto covariance = [&](bool marginal) {
+    std::vector<int> idx;
+    for (int i = 0; i < np; ++i)
+      if (i >= kParameters || settings.free[static_cast<std::size_t>(i)] ||
+          (marginal && settings.held_std[static_cast<std::size_t>(i)] > 0.0))
+        idx.push_back(i);
+    Eigen::MatrixXd Ff(idx.size(), idx.size());
+    for (std::size_t r = 0; r < idx.size(); ++r) {
+      for (std::size_t c = 0; c < idx.size(); ++c) Ff(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = F(idx[r], idx[c]);
+      const int i = idx[r];
+      if (i < kParameters && !settings.free[static_cast<std::size_t>(i)]) {
+        const double sd = settings.held_std[static_cast<std::size_t>(i)];
+        Ff(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(r)) += 1.0 / (sd * sd);
+      }
+    }
+    // Scale to unit diagonal so that the eigenvalue cut is about information, not units.
+    const Eigen::VectorXd scale = Ff.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd Fs = scale.asDiagonal() * Ff * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Fs);
+    const double cut = 1e-12 * eig.eigenvalues().cwiseAbs().maxCoeff();
+    Eigen::VectorXd inv = eig.eigenvalues();
+    // A direction the data do not inform gets a variance of 10^12 of the best-informed one's: large
+    // enough that the parameters along it are judged not identifiable, finite so no NaN spreads.
+    for (Eigen::Index i = 0; i < inv.size(); ++i) inv[i] = 1.0 / std::max(inv[i], cut);
+    const Eigen::MatrixXd cov = scale.asDiagonal() * eig.eigenvectors() * inv.asDiagonal() *
+                                eig.eigenvectors().transpose() * scale.asDiagonal();
+    Eigen::Matrix<double, kParameters, kParameters> theta_cov = Eigen::Matrix<double, kParameters, kParameters>::Zero();
+    for (std::size_t r = 0; r < idx.size(); ++r)
+      for (std::size_t c = 0; c < idx.size(); ++c)
+        if (idx[r] < kParameters && idx[c] < kParameters && settings.free[static_cast<std::size_t>(idx[r])] &&
+            settings.free[static_cast<std::size_t>(idx[c])])
+          theta_cov(idx[r], idx[c]) = cov(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+    return theta_cov;
+  };
+  out.theta_covariance = covariance(false);
+  out.theta_covariance_marginal = covariance(true);
   return out;
 }
 

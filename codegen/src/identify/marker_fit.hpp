@@ -74,6 +74,10 @@ struct FitSettings {
   double sigma = 1e-3;                   ///< marker noise (m) whitening the residuals
   double robust_threshold = 3.0;         ///< Huber, in units of sigma
   int max_iterations = 100;
+  /// A held parameter with a standard deviation here (> 0) is not known, only believed within it:
+  /// FitResult::theta_covariance_marginal allows for it (its column in the Fisher information,
+  /// with the prior information 1 / std^2 on its diagonal).
+  std::array<double, kParameters> held_std{};
 };
 
 struct FitResult {
@@ -83,6 +87,9 @@ struct FitResult {
   /// information at the solution, scaled to `sigma`; (kParameters x kParameters) block for theta,
   /// zero rows / columns for the held ones.
   Eigen::Matrix<double, kParameters, kParameters> theta_covariance;
+  /// The same, marginal over the held parameters with a FitSettings::held_std: the intervals of
+  /// the free ones when the held ones are not known.
+  Eigen::Matrix<double, kParameters, kParameters> theta_covariance_marginal;
   double sigma_estimate = 0.0;  ///< from the inlier residuals
   int iterations = 0;
   bool converged = false;
