@@ -6,6 +6,7 @@
 #include "cli.hpp"
 #include "run.hpp"
 #include "proprio/codegen/error.hpp"
+#include "proprio/codegen/printable.hpp"
 
 namespace proprio::cli {
 
@@ -23,15 +24,22 @@ int run(int argc, const char* const* argv) {
   add_generate_command(app);
   add_identify_command(app);
   add_estimate_command(app);
+  // Every message quotes the user's text (paths, names, option values) through printable(): a
+  // control character in a file name reaches the terminal as an escape, not as a command.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    std::string text = codegen::printable(e.what()) + "\n";
+    if (a->get_help_ptr() != nullptr) text += "Run with " + a->get_help_ptr()->get_name() + " for more information.\n";
+    return text;
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const codegen::Error& e) {
-    std::cerr << "proprio: error: " << e.what() << "\n";
+    std::cerr << "proprio: error: " << codegen::printable(e.what()) << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "proprio: internal error: " << e.what() << "\n";
+    std::cerr << "proprio: internal error: " << codegen::printable(e.what()) << "\n";
     return 3;
   }
   return 0;

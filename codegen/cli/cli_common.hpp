@@ -8,13 +8,14 @@
 #include <utility>
 
 #include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/printable.hpp"
 #include "proprio/codegen/progress.hpp"
 #include "proprio/codegen/robot.hpp"
 
 namespace proprio::cli {
 
 /// codegen::load_model with its stages on the progress line (cleared at the end).
-codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out = nullptr);
+codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out, const codegen::MeshOptions& mesh);
 
 /// The whole of `text` as a number (std::from_chars; a leading '+' allowed), nullopt if it is not
 /// one. NaN and infinities are numbers here: the callers say whether they are allowed.
@@ -34,6 +35,7 @@ void check_displacement(const codegen::FemModel& model, double displacement, con
 nlohmann::json to_json(const Eigen::VectorXd& v);
 nlohmann::json to_json(const Eigen::Vector3d& v);
 
+using codegen::printable;
 using codegen::show_progress;
 
 }  // namespace proprio::cli

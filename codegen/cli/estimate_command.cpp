@@ -75,7 +75,7 @@ void add_estimate_command(CLI::App& app) {
     if (s.marker_rms_m) std::cout << ", marker RMS " << *s.marker_rms_m << " m";
     if (s.force_rms_error_n) std::cout << ", force RMS error " << *s.force_rms_error_n << " N (" << *s.force_rel_rms_error << ")";
     std::cout << "\nwrote";
-    for (const auto& f : s.files) std::cout << " " << f.string();
+    for (const auto& f : s.files) std::cout << " " << printable(f.string());
     std::cout << "\n";
   });
 }

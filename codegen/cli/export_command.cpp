@@ -27,8 +27,8 @@ void add_export_command(CLI::App& app) {
     if (*json)
       std::cout << j.dump(2) << "\n";
     else
-      std::cout << "wrote " << f.M.string() << ", " << f.K.string() << ", " << f.A_e.string() << ", "
-                << f.B_p.string() << ", " << f.model_json.string() << "\n";
+      std::cout << "wrote " << printable(f.M.string()) << ", " << printable(f.K.string()) << ", " << printable(f.A_e.string())
+                << ", " << printable(f.B_p.string()) << ", " << printable(f.model_json.string()) << "\n";
   });
 }
 

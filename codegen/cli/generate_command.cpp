@@ -80,28 +80,28 @@ void add_generate_command(CLI::App& app) {
         const std::filesystem::path target = std::filesystem::path(*out) / f.path;
         std::ifstream in(target, std::ios::binary);
         if (!in) {
-          std::cout << target.string() << ": missing\n";
+          std::cout << printable(target.string()) << ": missing\n";
           current = false;
           continue;
         }
         const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         const codegen::TextComparison c = codegen::compare_generated(text, f.text, *tolerance, 0.0);
         if (!c.same) {
-          std::cout << target.string() << ": differs: " << c.first_difference << "\n";
+          std::cout << printable(target.string()) << ": differs: " << c.first_difference << "\n";
           current = false;
         }
       }
       for (const auto& extra : codegen::unexpected_files(files, g.robot.name, *out)) {
-        std::cout << (std::filesystem::path(*out) / extra).string() << ": not written by this generation (stale or foreign)\n";
+        std::cout << printable((std::filesystem::path(*out) / extra).string()) << ": not written by this generation (stale or foreign)\n";
         current = false;
       }
       if (!current) throw codegen::GenerateError("generated headers under '" + *out + "' are not current; update with `proprio generate " + *robot_file + " --out " + *out + "`");
-      std::cout << files.size() << " headers under " << *out << " are current\n";
+      std::cout << files.size() << " headers under " << printable(*out) << " are current\n";
       return;
     }
     const codegen::WrittenFiles written = codegen::write_files(files, g.robot.name, *out);
     for (const auto& stale : written.removed)
-      std::cerr << "removed " << (std::filesystem::path(*out) / stale).string() << " (an earlier generation's, not written by this one)\n";
+      std::cerr << "removed " << printable((std::filesystem::path(*out) / stale).string()) << " (an earlier generation's, not written by this one)\n";
     if (*json) {
       std::cout << codegen::generation_report_json(g) << "\n";
       return;
@@ -110,7 +110,7 @@ void add_generate_command(CLI::App& app) {
       std::cout << c.model.name << ": r = " << c.model.r << ", H U_1 rank " << c.observability.hu1_rank
                 << (c.observability.observable() ? "" : " (NOT observable)") << ", lambda " << c.lambda
                 << (c.steady_state_gain.size() ? "" : ", no steady-state gain (DARE did not settle)") << "\n";
-    std::cout << "wrote " << written.written.size() << " files under " << (std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string() << "\n";
+    std::cout << "wrote " << written.written.size() << " files under " << printable((std::filesystem::path(*out) / "proprio/robots" / g.robot.name).string()) << "\n";
   });
 }
 

@@ -95,7 +95,7 @@ void add_identify_command(CLI::App& app) {
       codegen::plot(dir, "residuals", robot.name + ": marker error of the identified model", "t (s)",
                     {{"RMS marker error (mm)", {fitted, held}}});
     } catch (const codegen::Error& e) {
-      std::cerr << "proprio identify: warning: no residual plot: " << e.what() << "\n";  // the results stand
+      std::cerr << "proprio identify: warning: no residual plot: " << printable(e.what()) << "\n";  // the results stand
     }
     if (*json) {
       std::cout << report.dump(2) << "\n";
@@ -112,7 +112,7 @@ void add_identify_command(CLI::App& app) {
     for (const codegen::ModalDamping& d : r.modal_damping)
       std::cout << "mode at " << d.frequency_hz << " Hz: damping ratio " << d.damping_ratio << "\n";
     std::cout << "marker RMS " << r.marker_rms_m << " m (held out " << r.holdout_marker_rms_m << " m), registration RMS "
-              << r.registration_rms_m << " m, " << r.time_s << " s; wrote " << (dir / "identified.yaml").string() << "\n";
+              << r.registration_rms_m << " m, " << r.time_s << " s; wrote " << printable((dir / "identified.yaml").string()) << "\n";
   });
 }
 

@@ -53,7 +53,7 @@ void add_reduce_command(CLI::App& app) {
       std::cout << c.case_name << ": n = " << c.n << ", r = " << c.r << " (" << c.route << "), energy "
                 << c.energy_retained << ", freq error " << c.freq_error_max << ", time error "
                 << c.time_error_rel_rms << ", " << c.time_s << " s\n";
-    std::cout << "wrote " << file << "\n";
+    std::cout << "wrote " << printable(file) << "\n";
   });
 }
 

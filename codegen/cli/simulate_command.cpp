@@ -103,7 +103,7 @@ void add_simulate_command(CLI::App& app) {
     }
     std::cout << robot.name << ": " << s.steps << " PMI steps of " << s.dt << " s on " << s.n << " dof, "
               << s.step_time_us << " us/step; force RMS " << s.force_rms << " N, largest probe displacement "
-              << s.max_probe_displacement << " m; " << s.files.size() << " files in " << s.dir.string() << "\n";
+              << s.max_probe_displacement << " m; " << s.files.size() << " files in " << printable(s.dir.string()) << "\n";
   });
 }
 

@@ -4,12 +4,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "proprio/codegen/printable.hpp"
+
 namespace proprio::codegen {
 
-/// Base of every error the offline toolchain reports to the user.
+/// Base of every error the offline toolchain reports to the user. The message goes through
+/// printable() (printable.hpp): the paths, names and values it quotes reach a terminal as text,
+/// whoever prints it.
 class Error : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& message) : std::runtime_error(printable(message)) {}
 };
 
 /// A robot file that is unreadable, has a missing/unknown key or a value out of range.
