@@ -5,12 +5,14 @@
 #include <Eigen/Core>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "cli_common.hpp"
 #include "proprio/codegen/fem.hpp"
+#include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/robot.hpp"
 
 namespace proprio::cli {
@@ -38,6 +40,10 @@ CLI::Validator finite_number(double min, Bound bound, double max = std::numeric_
 /// CLI11 check of an integer option: a whole number in [min, max] in decimal digits (no fraction,
 /// no exponent); a value beyond 64 bits is refused, not wrapped.
 CLI::Validator whole_number(long long min, long long max = std::numeric_limits<long long>::max());
+
+/// The options of every sub-command that meshes a robot file (mesh_command.cpp):
+/// --mesh-time-limit SECONDS, gmsh's time limit (codegen::MeshOptions).
+std::shared_ptr<codegen::MeshOptions> add_mesh_options(CLI::App& cmd);
 
 // load_model, read_number, parse_vec3, split_assignment, to_json, show_progress: cli_common.hpp.
 

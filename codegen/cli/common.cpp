@@ -9,8 +9,8 @@
 
 namespace proprio::cli {
 
-codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out) {
-  codegen::FemModel model = codegen::load_model(robot_file, robot_out, show_progress);
+codegen::FemModel load_model(const std::string& robot_file, codegen::RobotSpec* robot_out, const codegen::MeshOptions& mesh) {
+  codegen::FemModel model = codegen::load_model(robot_file, robot_out, show_progress, mesh);
   show_progress("");
   return model;
 }

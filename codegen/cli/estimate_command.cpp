@@ -19,6 +19,7 @@ void add_estimate_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto strategy = std::make_shared<std::string>();
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--log", req->log, "sensor log (docs/recordings.md); - reads standard input and writes estimates to standard output")
       ->required();
   cmd->add_option("--case", req->contact_case, "contact case to estimate (default: the robot's only case)");
@@ -44,7 +45,7 @@ void add_estimate_command(CLI::App& app) {
       throw codegen::Error("--log -: --markers, --marker-sites and --force-log need a log file (they are compared after the run)");
     if (!stream && out->empty()) throw codegen::Error("--out DIR is required with a log file");
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     codegen::GenerateOptions options;  // the robot file's reduction, as `proprio generate`
     options.progress = [](std::string_view stage, double) { show_progress(std::string(stage)); };
     // the case is checked before the reduction's seconds are spent

@@ -14,12 +14,13 @@ void add_export_command(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--case", *case_name, "contact case name")->required();
   cmd->add_option("--out", *out, "output folder")->required();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     const codegen::ExportedFiles f = codegen::export_model(model, *case_name, *out, robot.name);
     const nlohmann::json j = {{"robot", robot.name}, {"case", *case_name}, {"n", model.n()},
                               {"files", {{"M", f.M.string()}, {"K", f.K.string()}, {"A_e", f.A_e.string()},

@@ -30,6 +30,7 @@ void add_generate_command(CLI::App& app) {
   auto instantiate = std::make_shared<std::vector<std::string>>();
   auto estimators_source = std::make_shared<std::string>();
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--out", *out, "output directory (headers go to DIR/proprio/robots/<robot>/)")->required();
   cmd->add_flag("--json", *json, "print the generation report as JSON");
   cmd->add_flag("--check", *check, "compare DIR's headers with a fresh generation instead of writing");
@@ -55,6 +56,7 @@ void add_generate_command(CLI::App& app) {
     options.allow_unobservable = *allow;
     options.full_shape = !*no_full;
     options.lambda = *lambda;
+    options.mesh = *mesh;
     options.progress = [](std::string_view stage, double fraction) {
       show_progress(std::string(stage) + (fraction > 0 && fraction < 1 ? " " + std::to_string(static_cast<int>(100 * fraction)) + "%" : ""));
     };

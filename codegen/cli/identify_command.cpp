@@ -28,6 +28,7 @@ void add_identify_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto options = std::make_shared<codegen::IdentifyOptions>();
   cmd->add_option("robot", *robot_file, "robot file (YAML): its material is the prior and the fit's start")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--markers", *markers, "marker record (TRC or CSV, camera frame; frame 0 at rest unless --rest)")->required();
   cmd->add_option("--rest", *rest, "marker record of the robot at rest, no inputs, same camera: the registration's rest frame");
   cmd->add_option("--marker-sites", *sites, "the markers' sites on the body (marker-sites file)")->required();
@@ -51,7 +52,7 @@ void add_identify_command(CLI::App& app) {
   cmd->add_flag("--json", *json, "print report.json");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     options->stage = codegen::parse_identify_stage(*stage);
     for (const std::string& f : *fixes) {
       const auto [name, value] = split_assignment(f, "--fix");

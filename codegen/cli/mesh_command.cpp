@@ -1,4 +1,5 @@
-// proprio mesh ROBOT.yaml [--vtu FILE] [--json]: mesh a robot and report its size and quality.
+// proprio mesh ROBOT.yaml [--vtu FILE] [--json] [--mesh-time-limit S]: mesh a robot and report its size
+// and quality; add_mesh_options(), the meshing options of every sub-command that reads a robot file.
 #include <iostream>
 
 #include "cli.hpp"
@@ -7,17 +8,27 @@
 
 namespace proprio::cli {
 
+std::shared_ptr<codegen::MeshOptions> add_mesh_options(CLI::App& cmd) {
+  auto options = std::make_shared<codegen::MeshOptions>();
+  cmd.add_option("--mesh-time-limit", options->time_limit_s,
+                 "seconds gmsh may work before the run is stopped (docs/robot-file.md, \"Limits\")")
+      ->check(finite_number(0.0, Bound::exclusive))
+      ->capture_default_str();
+  return options;
+}
+
 void add_mesh_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("mesh", "Mesh a robot: nodes, elements, free dof, quality figures");
   auto robot_file = std::make_shared<std::string>();
   auto vtu = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--vtu", *vtu, "write the mesh to this .vtu file (ParaView)");
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     const codegen::MeshQuality q = codegen::mesh_quality(model.mesh);
     if (!vtu->empty()) codegen::write_vtu(*vtu, model.mesh);
     nlohmann::json out = {

@@ -12,10 +12,11 @@ void add_modes_command(CLI::App& app) {
   auto count = std::make_shared<int>(6);
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--count", *count, "number of modes")->check(whole_number(1));
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
-    const codegen::FemModel model = load_model(*robot_file);
+    const codegen::FemModel model = load_model(*robot_file, nullptr, *mesh);
     show_progress("computing " + std::to_string(*count) + " modes");
     const codegen::Modes modes = codegen::lowest_modes(model.K, model.M, *count);
     show_progress("");

@@ -58,6 +58,7 @@ void add_place_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto objective = std::make_shared<codegen::PlacementObjective>(codegen::PlacementObjective::observability);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--count", *count, "number of IMUs")->required()->check(whole_number(1));
   cmd->add_option("--candidates", *candidates, "'surface' (sampled surface nodes) or a file of x y z lines");
   cmd->add_option("--max-candidates", *max_candidates, "surface candidates to sample")->check(whole_number(1));
@@ -69,7 +70,7 @@ void add_place_command(CLI::App& app) {
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     codegen::RobotReductionOptions options = codegen::robot_reduction_options(robot);
     options.cases = *cases;
     options.compute_errors = false;

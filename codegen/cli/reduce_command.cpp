@@ -20,6 +20,7 @@ void add_reduce_command(CLI::App& app) {
   auto no_errors = std::make_shared<bool>(false);
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--case", *cases, "contact case (repeatable; default: all)");
   cmd->add_option("--energy", *energy, "retained Hankel-value energy in (0, 1] (default: the robot file's)")
       ->check(finite_number(0.0, Bound::exclusive, 1.0));
@@ -31,7 +32,7 @@ void add_reduce_command(CLI::App& app) {
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     codegen::RobotReductionOptions options = codegen::robot_reduction_options(robot);
     if (*energy) options.reduction.energy = **energy;
     if (*max_order) options.reduction.max_order = **max_order;

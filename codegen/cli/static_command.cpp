@@ -17,12 +17,13 @@ void add_static_command(CLI::App& app) {
   auto probe = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--force", *forces, "contact force CONTACT=fx,fy,fz in N (repeatable)");
   cmd->add_option("--pressure", *pressures, "chamber pressure CHAMBER=Pa (repeatable)");
   cmd->add_option("--probe", *probe, "probe point x,y,z in m")->required();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
-    const codegen::FemModel model = load_model(*robot_file);
+    const codegen::FemModel model = load_model(*robot_file, nullptr, *mesh);
     const Eigen::Vector3d point = parse_vec3(*probe, "--probe");
     Eigen::VectorXd load = Eigen::VectorXd::Zero(model.n());
     for (const auto& f : *forces) {

@@ -172,7 +172,8 @@ void restrict_to_observable_forces(GeneratedCase& c, bool rates) {
 GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options) {
   const std::string bytes = read_bytes(robot_file);
   RobotSpec robot;
-  const FemModel model = load_model(robot_file, &robot, [&](const std::string& stage) { report(options, stage, 0.0); });
+  const FemModel model =
+      load_model(robot_file, &robot, [&](const std::string& stage) { report(options, stage, 0.0); }, options.mesh);
   GeneratedRobot g = generate(robot, model, bytes, options);
   g.source_name = robot_file.filename().string();
   return g;

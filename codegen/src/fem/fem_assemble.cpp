@@ -230,14 +230,14 @@ SparseMatrix MaterialBasis::K(double youngs_modulus, double poisson_ratio) const
 }
 
 FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out,
-                    const std::function<void(const std::string&)>& stage) {
+                    const std::function<void(const std::string&)>& stage, const MeshOptions& mesh_options) {
   const auto tell = [&](const std::string& what) {
     if (stage) stage(what);
   };
   tell("reading " + robot_file.string());
   RobotSpec robot = load_robot(robot_file);
   tell("meshing " + robot.name);
-  const Mesh mesh = make_mesh(robot);
+  const Mesh mesh = make_mesh(robot, mesh_options);
   tell("assembling " + robot.name + " (" + std::to_string(mesh.node_count()) + " nodes)");
   FemModel model = assemble(robot, mesh);
   if (robot_out) *robot_out = std::move(robot);

@@ -16,8 +16,10 @@
 #include <thread>
 #include <unordered_map>
 
+#include "io/number_text.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/printable.hpp"
 #include "proprio/codegen/stl.hpp"
 
 namespace proprio::codegen {
@@ -76,15 +78,18 @@ class GmshSession {
 /// gmsh cannot be interrupted from outside a call and some inputs make it spin: while it works,
 /// a watchdog thread ends the process with a message once `limit_s` has passed (exit status 1,
 /// as for any error). Nothing of the run is written by then: outputs are written after meshing.
+/// The message is formed here, before gmsh starts: the thread only writes it.
 class GmshWatchdog {
  public:
-  GmshWatchdog(std::string what, double limit_s) : thread_([this, what = std::move(what), limit_s] {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (done_cv_.wait_for(lock, std::chrono::duration<double>(limit_s), [this] { return done_; })) return;
-    std::fprintf(stderr, "proprio: error: %s: gmsh ran past the meshing time limit of %.0f s (docs/robot-file.md, "
-                 "\"Limits\"); stopped\n", what.c_str(), limit_s);
-    std::_Exit(1);
-  }) {}
+  GmshWatchdog(const std::string& what, double limit_s)
+      : message_("proprio: error: " + printable(what) + ": gmsh ran past the meshing time limit of " + detail::number_text(limit_s) +
+                 " s (--mesh-time-limit; docs/robot-file.md, \"Limits\"); stopped\n"),
+        thread_([this, limit_s] {
+          std::unique_lock<std::mutex> lock(mutex_);
+          if (done_cv_.wait_for(lock, std::chrono::duration<double>(limit_s), [this] { return done_; })) return;
+          std::fputs(message_.c_str(), stderr);
+          std::_Exit(1);
+        }) {}
   ~GmshWatchdog() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -97,6 +102,7 @@ class GmshWatchdog {
   GmshWatchdog& operator=(const GmshWatchdog&) = delete;
 
  private:
+  const std::string message_;
   std::mutex mutex_;
   std::condition_variable done_cv_;
   bool done_ = false;
@@ -409,15 +415,18 @@ Mesh extract(ElementType element, const std::string& what) {
 
 }  // namespace
 
-Mesh make_mesh(const RobotSpec& robot) {
+Mesh make_mesh(const RobotSpec& robot, const MeshOptions& options) {
   const Geometry& g = robot.geometry;
   const std::string what = robot.name.empty() ? std::string("mesh") : "mesh of '" + robot.name + "'";
   if (g.kind != Geometry::Kind::msh && !(robot.mesh.size > 0.0))
     throw MeshError(what + ": mesh.size must be > 0");
+  if (!(options.time_limit_s > 0.0) || !std::isfinite(options.time_limit_s))
+    throw MeshError(what + ": the meshing time limit (--mesh-time-limit) must be a finite number of seconds > 0, got " +
+                    detail::number_text(options.time_limit_s));
   Mesh mesh;
   try {
     GmshSession session(robot.name.empty() ? "robot" : robot.name);
-    const GmshWatchdog watchdog(what, kMeshTimeLimit);
+    const GmshWatchdog watchdog(what, options.time_limit_s);
     try {
       namespace occ = gmsh::model::occ;
       switch (g.kind) {

@@ -72,6 +72,7 @@ struct GenerateOptions {
   /// (ReductionOptions::ritz_tolerance), applied on top of `reduction` or the robot file's.
   std::optional<ReductionRoute> route;
   std::optional<double> ritz_tolerance;
+  MeshOptions mesh;  ///< for generate(robot_file, ...), which meshes the robot file
   ProgressCallback progress;
 };
 

@@ -88,11 +88,11 @@ UnclampedMatrices assemble_unclamped(const Mesh& mesh, const Material& material)
 /// that selects nothing, ...).
 FemModel assemble(const RobotSpec& robot, const Mesh& mesh);
 
-/// Robot file -> mesh -> clamped FEM model (load_robot, make_mesh, assemble). `stage`, if given,
-/// is told what is being done before each step ("reading FILE", "meshing NAME", ...). The robot
-/// spec is stored in `robot_out` when not null.
+/// Robot file -> mesh -> clamped FEM model (load_robot, make_mesh with `mesh`, assemble). `stage`,
+/// if given, is told what is being done before each step ("reading FILE", "meshing NAME", ...).
+/// The robot spec is stored in `robot_out` when not null.
 FemModel load_model(const std::filesystem::path& robot_file, RobotSpec* robot_out = nullptr,
-                    const std::function<void(const std::string&)>& stage = {});
+                    const std::function<void(const std::string&)>& stage = {}, const MeshOptions& mesh = {});
 
 /// The model's matrices as linear functions of the material (MATH.md §10, notes): isotropic linear
 /// elasticity is linear in the Lame parameters and the mass in the density, so

@@ -39,14 +39,19 @@ struct MeshQuality {
   double min_radius_ratio = 0.0, mean_radius_ratio = 0.0;
 };
 
-/// The longest make_mesh() lets gmsh work (s) before it ends the process with a message: no
-/// input may hang the toolchain (docs/robot-file.md, "Limits"). The element budget keeps a
-/// valid robot's meshing to well under a minute on a laptop.
-inline constexpr double kMeshTimeLimit = 300.0;
+/// How make_mesh() bounds gmsh, which cannot be interrupted inside a call.
+struct MeshOptions {
+  /// The longest gmsh may work (s, finite, > 0) before make_mesh() ends the process with a
+  /// message naming this limit and the option that sets it (`proprio ... --mesh-time-limit`): no
+  /// input may hang the toolchain (docs/robot-file.md, "Limits"). The element budget keeps a
+  /// valid robot's meshing to well under a minute on a laptop.
+  double time_limit_s = 300.0;
+};
 
-/// Mesh the robot's geometry (gmsh), then validate. Throws MeshError; ends the process (exit
-/// status 1, a message on stderr) if gmsh runs past kMeshTimeLimit.
-Mesh make_mesh(const RobotSpec& robot);
+/// Mesh the robot's geometry (gmsh), then validate. Throws MeshError (also for a time limit that
+/// is not finite and > 0); ends the process (exit status 1, a message on stderr) if gmsh runs
+/// past options.time_limit_s.
+Mesh make_mesh(const RobotSpec& robot, const MeshOptions& options = {});
 
 /// Throws MeshError naming the first problem: an inverted or degenerate element (index and
 /// volume), a node used by no element, a mesh in more than one connected piece.
