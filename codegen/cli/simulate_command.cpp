@@ -1,5 +1,6 @@
 // proprio simulate ROBOT.yaml --duration S --seed N --out DIR [--sensor-log FILE] [--force-log FILE]
-// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--pressure-ramp P,S] [--json]: full-order PMI ground
+// [--markers FILE [--marker-sites FILE|auto:N] [--marker-noise M]] [--pressure-ramp P,S] [--max-time S]
+// [--max-memory GB] [--json]: full-order PMI ground
 // truth under random band-limited contact forces and chamber pressures (algorithm: simulate.hpp,
 // RandomInputOptions; files: docs/simulate-output.md), and the synthetic twin of a recording
 // (docs/recordings.md).
@@ -21,6 +22,7 @@ void add_simulate_command(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   req->inputs.duration = 1.0;
   cmd->add_option("robot", *robot_file, "robot file (YAML)")->required();
+  const auto mesh = add_mesh_options(*cmd);
   cmd->add_option("--duration", req->inputs.duration, "simulated time (s)")->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--seed", req->inputs.seed, "random seed (same seed, same inputs)")->check(whole_number(0));
   cmd->add_option("--out", *out, "output folder")->required();
@@ -64,11 +66,19 @@ void add_simulate_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(2)
       ->check(finite_number(0.0, Bound::inclusive));
+  auto max_gb = std::make_shared<double>(req->max_bytes / 1e9);
+  cmd->add_option("--max-memory", *max_gb, "refuse a run whose record is estimated above this many GB (docs/simulate-output.md, \"Limits\")")
+      ->check(finite_number(0.0, Bound::exclusive, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--max-time", req->max_seconds, "refuse a run estimated to step longer than this many s (docs/simulate-output.md, \"Limits\")")
+      ->check(finite_number(0.0, Bound::exclusive, 1e9))
+      ->capture_default_str();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->callback([=] {
     codegen::RobotSpec robot;
-    const codegen::FemModel model = load_model(*robot_file, &robot);
+    const codegen::FemModel model = load_model(*robot_file, &robot, *mesh);
     req->inputs.switch_period = *moving;
+    req->max_bytes = *max_gb * 1e9;
     for (const std::string& c : *cases) req->inputs.contact_schedule.push_back(model.contact_index(c));
     if (!camera->empty()) req->camera_to_model = codegen::random_camera((*camera)[0], (*camera)[1], req->inputs.seed + 3);
     if (!ramp->empty()) {
@@ -95,7 +105,10 @@ void add_simulate_command(CLI::App& app) {
                               {"dt", s.dt}, {"force_rms_n", s.force_rms},
                               {"max_probe_displacement_m", s.max_probe_displacement},
                               {"final_energy_j", s.final_energy}, {"setup_time_s", s.setup_time_s},
-                              {"wall_time_s", s.wall_time_s}, {"step_time_us", s.step_time_us}, {"files", files}};
+                              {"wall_time_s", s.wall_time_s}, {"step_time_us", s.step_time_us},
+                              {"estimate", {{"steps", s.estimate.steps}, {"memory_bytes", s.estimate.bytes},
+                                            {"step_nonzeros", s.estimate.nonzeros}, {"wall_time_s", s.estimate.seconds}}},
+                              {"files", files}};
     if (!req->markers.empty()) j["camera_to_model"] = codegen::to_json(s.camera_to_model);
     if (*json) {
       std::cout << j.dump(2) << "\n";

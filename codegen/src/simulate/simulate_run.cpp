@@ -355,6 +355,18 @@ std::vector<std::filesystem::path> write_simulation(const FemModel& model,
   return files;
 }
 
+SimulateEstimate estimate_simulation(const RobotSpec& robot, const FemModel& model, const SimulateRequest& request) {
+  const double dt = request.dt > 0.0 ? request.dt : model.dt;
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw Error("simulate: the time step must be a finite number > 0 s");
+  SimulateEstimate e;
+  e.steps = std::max(1.0, std::round(request.inputs.duration / dt));
+  e.bytes = run_memory_bytes(model, request, e.steps + 1.0, robot.sensors.imus.size() + request.probes.size(),
+                             robot.sensors.imus.size());
+  e.nonzeros = model.K_factor()->factor_nonzeros() + static_cast<double>(model.K.nonZeros());
+  e.seconds = e.steps * (kPmiStepSeconds + kPmiSecondsPerNonzero * e.nonzeros);
+  return e;
+}
+
 SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& model,
                                       SimulateRequest request, const std::filesystem::path& dir) {
   RandomInputOptions inputs = request.inputs;
@@ -370,16 +382,17 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   }
   check_band_limit(inputs.force_cutoff_hz, "force band limit (--force-cutoff)", inputs.dt);
   check_band_limit(inputs.pressure_cutoff_hz, "pressure band limit (--pressure-cutoff)", inputs.dt);
-  const double steps = std::max(1.0, std::round(inputs.duration / inputs.dt));
-  const double bytes = run_memory_bytes(model, request, steps + 1.0, robot.sensors.imus.size() + request.probes.size(),
-                                        robot.sensors.imus.size());
-  if (steps > kMaxSimulateSteps || bytes > kMaxSimulateBytes) {
+  const SimulateEstimate estimate = estimate_simulation(robot, model, request);
+  if (estimate.bytes > request.max_bytes || estimate.seconds > request.max_seconds) {
     std::ostringstream os;
     os.precision(3);
-    os << "simulate: a duration of " << inputs.duration << " s at dt = " << inputs.dt << " s is " << steps
-       << " PMI steps on " << model.n() << " dof, holding about " << bytes / 1e9 << " GB; the limits are "
-       << kMaxSimulateSteps << " steps and " << kMaxSimulateBytes / 1e9
-       << " GB (docs/simulate-output.md, \"Limits\"): make the duration (--duration) shorter";
+    os << "simulate: a duration of " << inputs.duration << " s at dt = " << inputs.dt << " s is " << estimate.steps
+       << " PMI steps on " << model.n() << " dof, about " << estimate.seconds << " s and " << estimate.bytes / 1e9
+       << " GB; the limits are " << request.max_seconds << " s (--max-time) and " << request.max_bytes / 1e9
+       << " GB (--max-memory) (docs/simulate-output.md, \"Limits\"): make the duration (--duration) shorter or raise "
+       << (estimate.seconds <= request.max_seconds ? "--max-memory"
+           : estimate.bytes <= request.max_bytes   ? "--max-time"
+                                                   : "--max-time and --max-memory");
     throw Error(os.str());
   }
   if (inputs.force_rms == 0.0)
@@ -502,6 +515,7 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
     write_force_log(request.force_log, force);
     summary.files.push_back(request.force_log);
   }
+  summary.estimate = estimate;
   summary.steps = record.steps();
   summary.n = model.n();
   summary.dt = record.dt;

@@ -230,11 +230,21 @@ std::vector<std::filesystem::path> write_simulation(const FemModel& model,
                                                     const std::string& robot_name = {},
                                                     bool vtu = true);
 
-/// simulate_to_directory()'s caps (docs/simulate-output.md, "Limits"): a run holds its whole record
-/// in memory, so a duration that would need more than this is refused, with the estimate, before
-/// any work.
-inline constexpr double kMaxSimulateSteps = 1e7;
-inline constexpr double kMaxSimulateBytes = 2e9;
+/// Seconds of one PMI step of simulate_to_directory(), t = kPmiStepSeconds + kPmiSecondsPerNonzero
+/// (nnz(L) + nnz(K)) with L the Cholesky factor of K (the PMI matrix M1 has K's pattern), as
+/// measured on the 2-vCPU reference VM (docs/simulate-output.md, "Limits", says how): a step is
+/// two triangular solves with L and four products with K-shaped matrices (the step's right-hand
+/// side and the energy), plus a fixed cost per sample (CHOLMOD's call, the inputs, the record).
+inline constexpr double kPmiStepSeconds = 20e-6;
+inline constexpr double kPmiSecondsPerNonzero = 1.4e-9;
+
+/// What simulate_to_directory() expects a run to take, before any work.
+struct SimulateEstimate {
+  double steps = 0.0;      ///< PMI steps: duration / dt, rounded
+  double bytes = 0.0;      ///< the record it holds in memory (8 bytes a value)
+  double nonzeros = 0.0;   ///< nnz(L) + nnz(K), the work of a step
+  double seconds = 0.0;    ///< wall time of the stepping on the reference VM
+};
 
 /// What `proprio simulate` asks for.
 struct SimulateRequest {
@@ -264,7 +274,18 @@ struct SimulateRequest {
   /// The camera: marker positions are written in its frame, p_camera = R^T (p_model - t), with
   /// camera_to_model = (R, t) (identity: the model's frame).
   RigidTransform camera_to_model;
+  /// The caps (docs/simulate-output.md, "Limits"): a run whose estimate (estimate_simulation)
+  /// exceeds either is refused before any work, with the estimate (`proprio simulate
+  /// --max-memory GB --max-time S` raise them). A run holds its whole record in memory.
+  double max_bytes = 2e9;
+  double max_seconds = 600.0;
 };
+
+/// The steps, memory and time of `request` on `model` (`robot`'s IMUs are recorded too), from the
+/// dof, the steps and the size of K's factor (FemModel::K_factor(), made here if it is not yet: one
+/// factorization, what a single PMI step's setup costs), with kPmiStepSeconds and
+/// kPmiSecondsPerNonzero. Throws Error on a time step that is not > 0.
+SimulateEstimate estimate_simulation(const RobotSpec& robot, const FemModel& model, const SimulateRequest& request);
 
 /// A camera `angle_deg` degrees about a random axis and `distance_m` away in a random direction
 /// from the model's frame (std::mt19937_64(seed), directions uniform on the sphere): an unknown
@@ -283,9 +304,11 @@ struct SimulateSummary {
   double final_energy = 0.0;        ///< J
   double setup_time_s = 0.0, wall_time_s = 0.0;
   double step_time_us = 0.0;        ///< mean wall time of one PMI step
+  SimulateEstimate estimate;        ///< what was expected before the run
 };
 
-/// `proprio simulate`: random band-limited inputs (all the robot's contact cases in turn when
+/// `proprio simulate`: refused with the estimate if it exceeds request.max_bytes or
+/// request.max_seconds; random band-limited inputs (all the robot's contact cases in turn when
 /// inputs.switch_period > 0, else the first; every chamber), probes at the robot's IMU sites
 /// plus `request.probes`, ground truth written to `dir`.
 SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& model,
