@@ -7,6 +7,7 @@ if(TARGET proprio_cli)
     PROPRIO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/codegen/data"
     PROPRIO_GENERATED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/generated/data"
     PROPRIO_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+  target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
   add_dependencies(cli_test proprio_cli)
 
   # `proprio generate` on hostile input (issue 24); it compiles the headers it generates.

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "support/scratch_files.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -32,10 +34,9 @@ Result run(const std::string& args) {
   return r;
 }
 
-fs::path scratch() {
-  const fs::path dir = fs::temp_directory_path() / ("proprio_cli_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
+const fs::path& scratch() {
+  static const proprio::test::ScratchFolder dir("proprio_cli_test");
+  return dir.path();
 }
 
 // A coarse cantilever so that the program's tests take a second, not a minute.

@@ -13,7 +13,7 @@ namespace {
 using namespace proprio::codegen;
 namespace fs = std::filesystem;
 
-fs::path scratch(const std::string& test) { return proprio::test::scratch_folder("proprio_emit_files_test", test); }
+using proprio::test::ScratchFolder;
 using proprio::test::read_text;
 
 // What a generated header starts with (the banner of emit_write.cpp).
@@ -22,7 +22,7 @@ EmittedFile header(const std::string& path, const std::string& body) {
 }
 
 TEST(WriteFiles, AFailedWriteLeavesTheOldSetAndNoStagingFolder) {
-  const fs::path out = scratch("failed");
+  const ScratchFolder out("proprio_emit_files_test_failed");
   write_files({header("proprio/robots/arm/arm.hpp", "old\n"), header("proprio/robots/arm/tip.hpp", "old\n")}, "arm", out);
   // The second file cannot be written: its folder is the first file.
   EXPECT_THROW(write_files({header("proprio/robots/arm/arm.hpp", "new\n"), header("proprio/robots/arm/arm.hpp/x.hpp", "new\n")},
@@ -35,7 +35,7 @@ TEST(WriteFiles, AFailedWriteLeavesTheOldSetAndNoStagingFolder) {
 }
 
 TEST(WriteFiles, TheNewSetReplacesTheOldAndStaleFilesAreListed) {
-  const fs::path out = scratch("replace");
+  const ScratchFolder out("proprio_emit_files_test_replace");
   write_files({header("proprio/robots/arm/arm.hpp", "old\n"), header("proprio/robots/arm/full/mid.hpp", "old\n"),
                header("proprio/robots/arm/mid.hpp", "old\n")},
               "arm", out);
@@ -51,7 +51,7 @@ TEST(WriteFiles, TheNewSetReplacesTheOldAndStaleFilesAreListed) {
 }
 
 TEST(WriteFiles, AFileOutsideTheFolderIsWrittenWithTheSetAndNoTemporaryIsLeft) {
-  const fs::path out = scratch("outside");
+  const ScratchFolder out("proprio_emit_files_test_outside");
   const fs::path library = out / "build" / "arm_estimators.cpp";
   fs::create_directories(library.parent_path());
   const WrittenFiles w = write_files({header("proprio/robots/arm/arm.hpp", "new\n"), {library, "library\n"}}, "arm", out);
@@ -68,7 +68,7 @@ TEST(WriteFiles, AFileOutsideTheFolderIsWrittenWithTheSetAndNoTemporaryIsLeft) {
 }
 
 TEST(WriteFiles, AFileProprioDidNotWriteIsRefusedByNameAndKept) {
-  const fs::path out = scratch("foreign");
+  const ScratchFolder out("proprio_emit_files_test_foreign");
   write_files({header("proprio/robots/arm/arm.hpp", "old\n")}, "arm", out);
   std::ofstream(out / "proprio/robots/arm/notes.txt") << "mine\n";
   try {

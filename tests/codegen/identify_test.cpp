@@ -14,6 +14,7 @@
 #include "proprio/codegen/simulate.hpp"
 #include "support/box_mesh.hpp"
 #include "support/error_message.hpp"
+#include "support/scratch_files.hpp"
 
 using namespace proprio::codegen;
 using proprio::codegen::test::error_message;
@@ -330,8 +331,7 @@ TEST(Identify, ASwappedMarkerIsDownWeighted) {
 }
 
 TEST(Identify, WritesARobotFileWithTheIdentifiedMaterial) {
-  const auto dir = std::filesystem::temp_directory_path() / "proprio_identify_test";
-  std::filesystem::create_directories(dir);
+  const proprio::test::ScratchFolder dir("proprio_identify_test");
   {
     std::ofstream(dir / "robot.yaml") << kRobot;
   }

@@ -12,6 +12,7 @@
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/matrix_market.hpp"
 #include "sim_test_models.hpp"
+#include "support/scratch_files.hpp"
 
 namespace pc = proprio::codegen;
 using pc::SparseMatrix;
@@ -19,7 +20,8 @@ using pc::SparseMatrix;
 namespace {
 
 std::filesystem::path temp(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("proprio_mm_test_" + name);
+  static const proprio::test::ScratchFolder dir("proprio_mm_test");
+  return dir / name;
 }
 
 void write_text(const std::filesystem::path& file, const std::string& text) {

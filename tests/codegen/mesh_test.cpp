@@ -1,6 +1,5 @@
 // Meshing (gmsh), conversion to our ordering, validation and selection. Coarse sizes keep it fast.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <array>
@@ -13,6 +12,7 @@
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/mesh.hpp"
 #include "proprio/codegen/robot.hpp"
+#include "support/scratch_files.hpp"
 
 using namespace proprio::codegen;
 
@@ -503,8 +503,9 @@ TEST(MeshTest, MshNodesMustBeFiniteAndInMetres) {
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   ASSERT_EQ(lines.at(42), "0 0 0.02");  // the first node of the $Nodes section
+  const proprio::test::ScratchFolder dir("proprio_mesh_test");
   const auto error_of = [&](const std::string& node) {
-    const std::string file = (std::filesystem::temp_directory_path() / ("proprio_mesh_test_" + std::to_string(::getpid()) + ".msh")).string();
+    const std::string file = (dir / "column.msh").string();
     std::ofstream out(file);
     for (std::size_t i = 0; i < lines.size(); ++i) out << (i == 42 ? node : lines[i]) << "\n";
     out.close();

@@ -9,6 +9,7 @@
 
 #include "proprio/codegen/recordings.hpp"
 #include "support/error_message.hpp"
+#include "support/scratch_files.hpp"
 
 using namespace proprio::codegen;
 using proprio::codegen::test::error_message;
@@ -106,7 +107,8 @@ TEST(SensorLog, WriteReadRoundTripIsExact) {
   log.pressure = Eigen::MatrixXd::Random(1, n).cwiseAbs() * 2e4;
   for (int k = 0; k < n; ++k) log.t[static_cast<std::size_t>(k)] = 1e-3 * k + 1.0 / 3.0;
   log.accel(2, 7) = std::numeric_limits<double>::quiet_NaN();
-  const auto file = std::filesystem::temp_directory_path() / "proprio_recordings_test_log.csv";
+  const proprio::test::ScratchFolder dir("proprio_recordings_test");
+  const auto file = dir / "log.csv";
   write_sensor_log(file, log);
   SensorLog back = read_sensor_log(file, robot);
   std::filesystem::remove(file);
@@ -178,8 +180,9 @@ const std::string kTrcHead =
 
 TEST(Markers, CsvAndTrcRoundTrips) {
   const MarkerRecord rec = three_markers(20);
-  for (const char* name : {"proprio_recordings_markers.csv", "proprio_recordings_markers.trc"}) {
-    const auto file = std::filesystem::temp_directory_path() / name;
+  const proprio::test::ScratchFolder dir("proprio_recordings_test");
+  for (const char* name : {"markers.csv", "markers.trc"}) {
+    const auto file = dir / name;
     write_markers(file, rec);
     const MarkerRecord back = read_markers(file);
     std::filesystem::remove(file);
@@ -233,7 +236,8 @@ TEST(ForceLog, RoundTripAndBadLogs) {
   log.t = {0.0, 0.001, 0.002};
   log.force = Eigen::Matrix3Xd::Random(3, 3);
   log.force(1, 2) = std::numeric_limits<double>::quiet_NaN();
-  const auto file = std::filesystem::temp_directory_path() / "proprio_recordings_force.csv";
+  const proprio::test::ScratchFolder dir("proprio_recordings_test");
+  const auto file = dir / "force.csv";
   write_force_log(file, log);
   const ForceLog back = read_force_log(file);
   std::filesystem::remove(file);

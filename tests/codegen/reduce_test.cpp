@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "proprio/codegen/reduce.hpp"
+#include "support/scratch_files.hpp"
 
 namespace pc = proprio::codegen;
 
@@ -455,8 +456,7 @@ TEST(ReduceRobot, ReportFileRoundTripAndUnknownCase) {
                           "\"time_error_rel_rms\""})
     EXPECT_NE(js.find(key), std::string::npos) << key;
 
-  const auto dir = std::filesystem::temp_directory_path() / "proprio_reduce_test";
-  std::filesystem::create_directories(dir);
+  const proprio::test::ScratchFolder dir("proprio_reduce_test");
   const auto file = dir / "lattice.reduction.json";
   const pc::ReductionFile written = pc::make_reduction_file(res, fem);
   pc::write_reduction_file(file, written);

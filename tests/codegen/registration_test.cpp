@@ -11,6 +11,7 @@
 #include "proprio/codegen/registration.hpp"
 #include "sim_test_models.hpp"
 #include "support/error_message.hpp"
+#include "support/scratch_files.hpp"
 
 using namespace proprio::codegen;
 using proprio::codegen::test::error_message;
@@ -102,7 +103,8 @@ TEST(RegisterMarkers, RefusesWithNames) {
 
 TEST(MarkerSites, RoundTripAndBadLines) {
   const Scene s = scene(0.0, 3);
-  const auto file = std::filesystem::temp_directory_path() / "proprio_registration_sites.txt";
+  const proprio::test::ScratchFolder dir("proprio_registration_test");
+  const auto file = dir / "sites.txt";
   write_marker_sites(file, s.sites);
   const std::vector<MarkerSite> back = read_marker_sites(file);
   std::filesystem::remove(file);

@@ -34,7 +34,8 @@ class Replay : public ::testing::Test {
     robot_ = std::make_unique<pc::RobotSpec>();
     model_ = std::make_unique<pc::FemModel>(pc::load_model(std::filesystem::path(PROPRIO_GENERATED_DATA_DIR) / "tiny.yaml", robot_.get()));
     generated_ = std::make_unique<pc::GeneratedRobot>(pc::generate(*robot_, *model_, {}));
-    dir_ = proprio::test::scratch_folder("codegen_replay_test", "record");
+    scratch_ = std::make_unique<proprio::test::ScratchFolder>("proprio_codegen_replay_test");
+    dir_ = scratch_->path();
     pc::SimulateRequest request;
     request.inputs.duration = 0.5;
     request.inputs.seed = 5;
@@ -53,6 +54,7 @@ class Replay : public ::testing::Test {
     summary_ = pc::simulate_to_directory(*robot_, *model_, request, dir_ / "truth");
   }
   static void TearDownTestSuite() {
+    scratch_.reset();
     generated_.reset();
     model_.reset();
     robot_.reset();
@@ -79,6 +81,7 @@ class Replay : public ::testing::Test {
   static inline std::unique_ptr<pc::RobotSpec> robot_;
   static inline std::unique_ptr<pc::FemModel> model_;
   static inline std::unique_ptr<pc::GeneratedRobot> generated_;
+  static inline std::unique_ptr<proprio::test::ScratchFolder> scratch_;
   static inline std::filesystem::path dir_;
   static inline pc::SimulateSummary summary_;
 };

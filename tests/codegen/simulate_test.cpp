@@ -19,6 +19,7 @@
 #include "proprio/codegen/robot.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "sim_test_models.hpp"
+#include "support/scratch_files.hpp"
 
 namespace pc = proprio::codegen;
 using pc::SparseMatrix;
@@ -84,9 +85,8 @@ Eigen::VectorXd random_vector(int n, std::uint64_t seed, double scale) {
 }
 
 std::filesystem::path fresh_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("proprio_sim_test_" + name);
-  std::filesystem::remove_all(dir);
-  return dir;
+  static const proprio::test::ScratchFolder dir("proprio_sim_test");
+  return dir / name;
 }
 
 }  // namespace

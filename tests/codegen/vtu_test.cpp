@@ -12,6 +12,7 @@
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/vtu.hpp"
 #include "sim_test_models.hpp"
+#include "support/scratch_files.hpp"
 
 namespace pc = proprio::codegen;
 
@@ -64,7 +65,8 @@ pc::Mesh shuffled(pc::Mesh mesh) {
 
 TEST(Vtu, Tet10FileParsesBackWithVtkNodeOrder) {
   const pc::Mesh mesh = shuffled(pc::test::cube_mesh(true));
-  const auto file = std::filesystem::temp_directory_path() / "proprio_vtu_test_tet10.vtu";
+  const proprio::test::ScratchFolder dir("proprio_vtu_test");
+  const auto file = dir / "tet10.vtu";
   Eigen::MatrixXd displacement = Eigen::MatrixXd::Random(3, mesh.node_count()) / 3.0;
   Eigen::MatrixXd quality = Eigen::MatrixXd::Random(1, mesh.element_count());
   pc::write_vtu(file, mesh, {{"displacement", displacement}}, {{"quality", quality}});
@@ -114,7 +116,8 @@ TEST(Vtu, Tet10FileParsesBackWithVtkNodeOrder) {
 
 TEST(Vtu, Tet4CellTypeAndConnectivity) {
   const pc::Mesh mesh = shuffled(pc::test::cube_mesh(false));
-  const auto file = std::filesystem::temp_directory_path() / "proprio_vtu_test_tet4.vtu";
+  const proprio::test::ScratchFolder dir("proprio_vtu_test");
+  const auto file = dir / "tet4.vtu";
   pc::write_vtu(file, mesh);
   const std::string xml = read_text(file);
   const std::vector<double> connectivity = data_array(xml, "Name=\"connectivity\"");
@@ -137,7 +140,8 @@ TEST(Vtu, DisplacementOfModelHasClampedNodesZero) {
     EXPECT_EQ(u(g % 3, g / 3), x(i));
   }
   EXPECT_THROW(pc::nodal_displacement(model, Eigen::VectorXd::Zero(model.n() - 1)), pc::Error);
-  const auto file = std::filesystem::temp_directory_path() / "proprio_vtu_test_model.vtu";
+  const proprio::test::ScratchFolder dir("proprio_vtu_test");
+  const auto file = dir / "model.vtu";
   pc::write_vtu_displacement(file, model, x);
   const std::vector<double> written = data_array(read_text(file), "Name=\"displacement\"");
   ASSERT_EQ(written.size(), 3u * static_cast<std::size_t>(model.mesh.node_count()));
@@ -147,7 +151,8 @@ TEST(Vtu, DisplacementOfModelHasClampedNodesZero) {
 }
 
 TEST(Vtu, PvdListsTimestepsInOrder) {
-  const auto file = std::filesystem::temp_directory_path() / "proprio_vtu_test.pvd";
+  const proprio::test::ScratchFolder dir("proprio_vtu_test");
+  const auto file = dir / "file.pvd";
   pc::write_pvd(file, {{0.0, "snap/a.vtu"}, {0.125, "snap/b.vtu"}, {0.25, "snap/c&d.vtu"}});
   const std::string xml = read_text(file);
   EXPECT_NE(xml.find("<VTKFile type=\"Collection\""), std::string::npos);
@@ -163,7 +168,8 @@ TEST(Vtu, PvdListsTimestepsInOrder) {
 
 TEST(Vtu, RejectsMismatchedFields) {
   const pc::Mesh mesh = pc::test::cube_mesh(false);
-  const auto file = std::filesystem::temp_directory_path() / "proprio_vtu_test_bad.vtu";
+  const proprio::test::ScratchFolder dir("proprio_vtu_test");
+  const auto file = dir / "bad.vtu";
   EXPECT_THROW(pc::write_vtu(file, mesh, {{"u", Eigen::MatrixXd::Zero(3, mesh.node_count() - 1)}}), pc::Error);
   EXPECT_THROW(pc::write_vtu(file, mesh, {}, {{"q", Eigen::MatrixXd::Zero(1, mesh.element_count() + 1)}}), pc::Error);
   EXPECT_THROW(pc::write_vtu(file, mesh, {{"", Eigen::MatrixXd::Zero(1, mesh.node_count())}}), pc::Error);

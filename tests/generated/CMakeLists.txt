@@ -28,6 +28,7 @@ endif()
 # `proprio estimate`'s run-time path against the library's fixed-size estimator (replay_test.cpp).
 proprio_add_gtest(generated_replay_test replay_test.cpp LIBS proprio_calibration proprio_generated_tiny_library LABELS generated)
 target_compile_definitions(generated_replay_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_include_directories(generated_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
 
 proprio_add_gtest(generated_model_test model_test.cpp LIBS proprio_codegen proprio_generated_tiny LABELS generated)
 target_compile_definitions(generated_model_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

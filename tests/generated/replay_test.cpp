@@ -13,6 +13,7 @@
 #include "proprio/codegen/replay.hpp"
 #include "proprio/codegen/simulate.hpp"
 #include "proprio/robots/tiny/estimators.hpp"
+#include "support/scratch_files.hpp"
 
 namespace {
 
@@ -50,8 +51,7 @@ TEST(Replay, RunTimeSizedEstimatorsRunTheLogAsTheGeneratedFixedSizeOnes) {
   pc::RobotSpec robot;
   const pc::FemModel model = pc::load_model(robot_file, &robot);
   const pc::GeneratedRobot g = pc::generate(robot_file);
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "proprio_generated_replay_test";
-  std::filesystem::remove_all(dir);
+  const proprio::test::ScratchFolder dir("proprio_generated_replay_test");
   pc::SimulateRequest request;
   request.inputs.duration = 0.4;
   request.inputs.seed = 7;
