@@ -16,16 +16,17 @@ if(TARGET proprio_cli)
   foreach(dir IN LISTS eigen_dirs)
     string(APPEND header_flags " -isystem '${dir}'")
   endforeach()
-  proprio_add_gtest(cli_generate_hostile_test generate_hostile_test.cpp LABELS cli)
+  # The program runs in the test's process (proprio::cli::run()).
+  proprio_add_gtest(cli_generate_hostile_test generate_hostile_test.cpp LIBS proprio_cli_app LABELS cli)
   target_compile_definitions(cli_generate_hostile_test PRIVATE
-    PROPRIO_CLI="$<TARGET_FILE:proprio_cli>" PROPRIO_CXX="${CMAKE_CXX_COMPILER}" PROPRIO_HEADER_FLAGS="${header_flags}")
+    PROPRIO_CXX="${CMAKE_CXX_COMPILER}" PROPRIO_HEADER_FLAGS="${header_flags}")
   target_include_directories(cli_generate_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
-  add_dependencies(cli_generate_hostile_test proprio_cli)
 
   # Every sub-command on hostile input (issue 24): options, robot files, models, output folders.
   # The program runs in the test's process (proprio::cli::run()).
   proprio_add_gtest(cli_hostile_test hostile_test.cpp LIBS proprio_cli_app LABELS cli)
   target_include_directories(cli_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
+  target_compile_definitions(cli_hostile_test PRIVATE PROPRIO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/codegen/data")
 endif()
 
 if(TARGET proprio-demo)

@@ -1,7 +1,8 @@
 // `proprio generate` on hostile input (issue 24): text that would leave its comment or string
 // literal, names that would clash with generated code, options that would switch the check off,
 // and output folders holding an earlier run's files. Each case asserts the exact outcome: a
-// non-zero exit with a message naming the problem, or headers that are right and compile.
+// non-zero exit with a message naming the problem, or headers that are right and compile. The
+// program runs in this process (run_in_process.hpp) on a robot of 162 dof.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "support/run_program.hpp"
+#include "run_in_process.hpp"
 #include "support/scratch_files.hpp"
 
 namespace {
@@ -21,38 +22,31 @@ namespace fs = std::filesystem;
 using proprio::test::Result;
 using proprio::test::run_argv;
 
-Result proprio(std::vector<std::string> args) {
-  args.insert(args.begin(), PROPRIO_CLI);
-  return run_argv(args);
-}
+Result proprio(const std::vector<std::string>& args) { return proprio::test::run_proprio(args); }
 
-fs::path scratch(const std::string& test) { return proprio::test::scratch_folder("proprio_generate_hostile", test); }
+using proprio::test::ScratchFolder;
 using proprio::test::read_text;
 
-// A coarse cantilever (two IMUs: r = 6 observable) with the given contact cases, each a band
-// along z; generating it takes about a second.
+// A coarse 10 x 10 x 40 mm cantilever (two IMUs: r = 6 observable) with the given contact cases
+// (at most five), each a 6 mm band along z.
 std::string robot_text(const std::string& robot, const std::vector<std::string>& cases) {
   std::ostringstream s;
   s << "name: " << robot << R"(
-geometry: {kind: box, size: [0.01, 0.01, 0.08]}
-mesh: {element: tet4, size: 0.004}
+geometry: {kind: box, size: [0.01, 0.01, 0.04]}
+mesh: {element: tet4, size: 0.005}
 material: {youngs_modulus: 1.0e6, poisson_ratio: 0.3, density: 1000, rayleigh: {mass: 2.0, stiffness: 0.001}}
 fixed: [{plane: {point: [0, 0, 0], normal: [0, 0, 1]}}]
-sensors: {imus: [{name: imu_0, at: [0.005, 0.01, 0.04]}, {name: _imu, at: [0.0, 0.005, 0.08]}]}
+sensors: {imus: [{name: imu_0, at: [0.005, 0.01, 0.02]}, {name: _imu, at: [0.0, 0.005, 0.04]}]}
 reduction: {energy: 1.0, max_order: 6}
 contacts:
 )";
   for (std::size_t i = 0; i < cases.size(); ++i)
-    s << "  - {name: " << cases[i] << ", region: {band: {axis: z, from: " << 0.02 + 0.012 * static_cast<double>(i)
-      << ", to: " << 0.03 + 0.012 * static_cast<double>(i) << "}}}\n";
+    s << "  - {name: " << cases[i] << ", region: {band: {axis: z, from: " << 0.01 + 0.006 * static_cast<double>(i)
+      << ", to: " << 0.016 + 0.006 * static_cast<double>(i) << "}}}\n";
   return s.str();
 }
 
-fs::path write_file(const fs::path& file, const std::string& text) {
-  fs::create_directories(file.parent_path());
-  std::ofstream(file, std::ios::binary) << text;
-  return file;
-}
+using proprio::test::write_file;
 
 // The headers of an adversarial but valid robot: a file name with a newline and a directive, a
 // quote, a backslash, a trigraph and non-ASCII bytes, in a folder with spaces and quotes; case and
@@ -60,7 +54,7 @@ fs::path write_file(const fs::path& file, const std::string& text) {
 // trigraphs on, which would turn "??=" into a '#') and info::source_file holds the name's exact
 // bytes; `--check` calls the folder current.
 TEST(GenerateHostile, AdversarialButValidRobotGivesHeadersThatCompile) {
-  const fs::path dir = scratch("adversarial");
+  const ScratchFolder dir("proprio_generate_hostile_adversarial");
   const std::string file_name = "odd \"name\" \\ ?\?= \xc3\xa9\n#error injected.yaml";
   const std::vector<std::string> cases = {"tip", "tip_sensor", "r0", "models2", "Info"};
   const fs::path robot = write_file(dir / "in 'a' folder" / file_name, robot_text("arm_r", cases));
@@ -115,11 +109,18 @@ struct Refusal {
   int exit_code;
   std::string message;
 };
+// The case's name in ctest (gtest_discover_tests names a case by its printed parameter): its
+// contact cases and options.
+void PrintTo(const Refusal& r, std::ostream* os) {
+  *os << "cases";
+  for (const std::string& c : r.cases) *os << " " << c;
+  for (const std::string& o : r.options) *os << " " << o;
+}
 class GenerateRefuses : public ::testing::TestWithParam<Refusal> {};
 
 TEST_P(GenerateRefuses, NamingTheProblemAndWritingNothing) {
   const Refusal& c = GetParam();
-  const fs::path dir = scratch("refused");
+  const ScratchFolder dir("proprio_generate_hostile_refused");
   std::vector<std::string> args = {"generate", write_file(dir / "arm.yaml", robot_text("arm", c.cases)).string(), "--out",
                                    (dir / "out").string()};
   args.insert(args.end(), c.options.begin(), c.options.end());
@@ -148,7 +149,7 @@ INSTANTIATE_TEST_SUITE_P(
 // --check: a zero tolerance accepts identical headers and a tampered number fails at any finite
 // tolerance.
 TEST(GenerateHostile, CheckToleranceZeroAcceptsIdenticalHeadersAndATamperedOneFails) {
-  const fs::path dir = scratch("tolerance");
+  const ScratchFolder dir("proprio_generate_hostile_tolerance");
   const fs::path robot = write_file(dir / "arm.yaml", robot_text("arm", {"tip"}));
   const std::string out = (dir / "out").string();
   ASSERT_EQ(proprio({"generate", robot.string(), "--out", out, "--no-full"}).exit_code, 0);
@@ -168,7 +169,7 @@ TEST(GenerateHostile, CheckToleranceZeroAcceptsIdenticalHeadersAndATamperedOneFa
 // Regenerating with fewer cases: --check reports the old case's headers, generate removes them
 // (naming them) and the folder is then current; no staging folder is left behind.
 TEST(GenerateHostile, StaleHeadersOfARemovedCaseAreReportedThenRemoved) {
-  const fs::path dir = scratch("stale");
+  const ScratchFolder dir("proprio_generate_hostile_stale");
   const std::string out = (dir / "out").string();
   const fs::path folder = dir / "out/proprio/robots/arm";
   const fs::path robot = write_file(dir / "arm.yaml", robot_text("arm", {"mid", "tip"}));
@@ -197,7 +198,7 @@ TEST(GenerateHostile, StaleHeadersOfARemovedCaseAreReportedThenRemoved) {
 // A file proprio did not write is never deleted: generate refuses by name and writes nothing, and
 // --check reports it.
 TEST(GenerateHostile, AForeignFileInTheRobotsFolderIsRefusedByName) {
-  const fs::path dir = scratch("foreign");
+  const ScratchFolder dir("proprio_generate_hostile_foreign");
   const std::string out = (dir / "out").string();
   const fs::path folder = dir / "out/proprio/robots/arm";
   const fs::path robot = write_file(dir / "arm.yaml", robot_text("arm", {"tip"}));
@@ -222,7 +223,7 @@ TEST(GenerateHostile, AForeignFileInTheRobotsFolderIsRefusedByName) {
 // what a killed run left next to the robot's folder (.arm.new-PID of a process that is gone) is
 // removed by the next run, while a live process's is left alone.
 TEST(GenerateHostile, SymlinkedParentIsRefusedAndLeftoversOfKilledRunsAreRemoved) {
-  const fs::path dir = scratch("symlink");
+  const ScratchFolder dir("proprio_generate_hostile_symlink");
   const fs::path robot = write_file(dir / "arm.yaml", robot_text("arm", {"tip"}));
   const fs::path elsewhere = dir / "elsewhere";
   fs::create_directories(elsewhere);
@@ -237,7 +238,8 @@ TEST(GenerateHostile, SymlinkedParentIsRefusedAndLeftoversOfKilledRunsAreRemoved
   EXPECT_TRUE(fs::is_empty(elsewhere));
 
   const fs::path robots = dir / "out/proprio/robots";
-  const fs::path dead = robots / ".arm.new-999999999", live = robots / (".arm.new-" + std::to_string(::getpid()));
+  // live: the test's parent, which runs while the test does (the generator runs in the test's own process)
+  const fs::path dead = robots / ".arm.new-999999999", live = robots / (".arm.new-" + std::to_string(::getppid()));
   write_file(dead / "arm.hpp", "// half written\n");
   write_file(live / "arm.hpp", "// another run's, still going\n");
   write_file(robots / ".arm.old-999999998" / "arm.hpp", "// parked\n");
