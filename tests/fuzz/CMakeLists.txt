@@ -5,7 +5,22 @@
 # Each target compiles the readers it fuzzes from source with the fuzzer's instrumentation and
 # the address and undefined-behaviour sanitizers. The bounded runs (fuzz.*, 10 s each on the
 # committed seed corpus in corpus/) carry the labels fuzz and long: outside ./bootstrap test.
+set(fuzz_targets robot_file stl matrix_market recordings)
 if(NOT PROPRIO_BUILD_FUZZ)
+  # The default tree (gcc, no libFuzzer): the committed seeds replayed through each target's entry
+  # point, linked against the library (fuzz_corpus.*, seconds; docs/fuzzing.md, "In CI").
+  if(TARGET proprio_codegen)
+    add_executable(fuzz_corpus_replay corpus_replay.cpp)
+    foreach(target IN LISTS fuzz_targets)
+      add_library(fuzz_entry_${target} OBJECT ${target}_fuzz.cpp)
+      target_compile_definitions(fuzz_entry_${target} PRIVATE LLVMFuzzerTestOneInput=proprio_fuzz_${target})
+      target_link_libraries(fuzz_entry_${target} PRIVATE proprio_codegen proprio_warnings)
+      target_link_libraries(fuzz_corpus_replay PRIVATE fuzz_entry_${target})
+      add_test(NAME fuzz_corpus.${target} COMMAND fuzz_corpus_replay ${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+      set_tests_properties(fuzz_corpus.${target} PROPERTIES LABELS codegen TIMEOUT 60)
+    endforeach()
+    target_link_libraries(fuzz_corpus_replay PRIVATE proprio_codegen proprio_warnings)
+  endif()
   return()
 endif()
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -18,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const CsvTable table = parse_csv_table(in, "fuzz.csv");
     if (reader == 0) {
       RobotSpec robot;  // two IMUs and a chamber, as the sensor-log seeds
-      robot.sensors.imus = {ImuSpec{"base", {}}, ImuSpec{"tip", {}}};
+      robot.sensors.imus = {ImuSpec{"base", Eigen::Vector3d::Zero()}, ImuSpec{"tip", Eigen::Vector3d::Zero()}};
       robot.actuation = {ChamberSpec{"c0", {}}};
       (void)sensor_log_from_table(table, robot);
     } else if (reader == 1) {
