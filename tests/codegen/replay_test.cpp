@@ -324,7 +324,7 @@ class ChainReplay {
 // not asserted, since that is issue 22's open part (docs/replay.md, "The chain closes").
 TEST(ReplayChainLong, MaterialIdentifiedFromAWrongPriorReplaysAsWellAsTheTrueOne) {
   const std::filesystem::path bar = std::filesystem::path(PROPRIO_EXAMPLES_DIR) / "robots" / "bar.yaml";
-  const std::filesystem::path dir = proprio::test::scratch_folder("codegen_replay_test", "chain");
+  const proprio::test::ScratchFolder dir("proprio_codegen_replay_chain");
   pc::RobotSpec robot;
   const pc::FemModel model = pc::load_model(bar, &robot);
   pc::Material wrong = robot.material;  // E +50 %, nu 0.3 for 0.45, rho -39 %, alpha +60 %, beta -50 %
@@ -368,9 +368,6 @@ TEST(ReplayChainLong, MaterialIdentifiedFromAWrongPriorReplaysAsWellAsTheTrueOne
     EXPECT_LE(s.shape, 1.5 * t.shape) << "seed " << seed;
     EXPECT_GT(p.force, 1.5 * t.force) << "seed " << seed;
   }
-  std::filesystem::remove_all(dir);
-  std::error_code ignored;
-  std::filesystem::remove(dir.parent_path(), ignored);  // when no other test of this process left a folder there
 }
 
 }  // namespace
