@@ -295,13 +295,13 @@ TEST(CliHostile, MeshVtuAndMshFiles) {
   expect_refused(cases, 1);
 }
 
-// gmsh's watchdog: a limit far below what a real mesh takes (a 50 mm cube at 2 mm, some 10^5
+// gmsh's watchdog: a limit far below what a real mesh takes (a 50 mm cube at 1.5 mm, some 3 10^5
 // tetrahedra, seconds) ends the process with the limit and the option that sets it.
 TEST(CliHostile, MeshTimeLimitStopsGmshNamingTheLimitAndTheOption) {
   const ScratchFolder dir("proprio_cli_hostile_watchdog");
   std::string text = kTiny;
   text.replace(text.find("size: [0.01, 0.01, 0.04]"), 24, "size: [0.05, 0.05, 0.05]");
-  text.replace(text.find("size: 0.005"), 11, "size: 0.002");
+  text.replace(text.find("size: 0.005"), 11, "size: 0.0015");
   const std::string cube = write_file(dir / "cube.yaml", text).string();
   EXPECT_EXIT(run_proprio({"mesh", cube, "--mesh-time-limit", "0.2"}), ::testing::ExitedWithCode(1),
               "^proprio: error: mesh of 'tiny': gmsh ran past the meshing time limit of 0\\.2 s \\(--mesh-time-limit; "
