@@ -157,6 +157,8 @@ struct BadInput {
   const char* message;  // expected in the output
 };
 
+// The case's name in ctest (gtest_discover_tests names a case by its printed parameter).
+void PrintTo(const BadInput& b, std::ostream* os) { *os << b.what; }
 class CliBadInput : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(CliBadInput, ExitsNonZeroNamingTheProblem) {
