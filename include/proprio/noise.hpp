@@ -60,6 +60,25 @@ class Noise {
     return status_;
   }
 
+  /// Adds the measurement rows' model error, R += R_model (ny x ny, symmetric positive
+  /// semidefinite): a generated sensor set's model_error_R() (what the reduced model misses at
+  /// the sensors under the generator's force process, and the gyro bias, derived offline:
+  /// docs/codegen.md, "Model error"). Re-validates; returns the new status.
+  template <class Cov>
+  Status add_model_error(const Eigen::MatrixBase<Cov>& r_model) {
+    if (r_model.rows() != R_.rows() || r_model.cols() != R_.cols()) {
+      status_ = Status::size_mismatch;
+      return status_;
+    }
+    if (!r_model.allFinite()) {
+      status_ = Status::invalid_argument;
+      return status_;
+    }
+    R_ += r_model;
+    status_ = validate();
+    return status_;
+  }
+
   Status status() const noexcept { return status_; }
   bool valid() const noexcept { return status_ == Status::ok; }
   const RMatrix& R() const noexcept { return R_; }

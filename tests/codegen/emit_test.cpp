@@ -3,12 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <Eigen/SparseCholesky>
+#include <cmath>
 #include <random>
 #include <sstream>
 
 #include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/simulate.hpp"
 #include "proprio/strategies/steady_state_kalman.hpp"
 
 namespace {
@@ -240,6 +244,47 @@ TEST(Generate, DefaultNoiseFollowsThePlateSizeAndTheForceScale) {
     }
   }
   EXPECT_NEAR(g.length, std::sqrt(0.08 * 0.08 + 0.005 * 0.005 * 2), 1e-3);
+}
+
+// The model error (docs/codegen.md, "Model error"): the full model's step response minus the
+// reduced model's at the sensors (PmiSimulator as the full model), summed over the lags with the
+// force random walk's C_f, plus b^2 S S^T per IMU for a gyro bias b.
+TEST(Generate, ModelErrorIsTheReducedModelsStepResponseErrorAndTheGyroBias) {
+  const GeneratedRobot& g = generated();
+  const FemModel& model = fixture().model;
+  const SparseMatrix H = imu_measurement_matrix(model, g.plates);
+  const Eigen::Index m6 = H.rows();
+  const double horizon = 0.05;
+  const std::vector<Eigen::MatrixXd> R0 = model_error_covariances(model, H, g.cases, g.plates, 0.0, true, horizon);
+  ASSERT_EQ(R0.size(), g.cases.size());
+  const GeneratedCase& c = g.cases[1];
+  const Eigen::MatrixXd D = c.static_response - c.HU1 * c.model.Kr.llt().solve(c.model.Br_f);
+  Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(2 * m6, 2 * m6);
+  for (int k = 0; k < c.model.force_inputs; ++k) {
+    PmiSimulator sim(model, model.contact_index(c.model.name));
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(2 * c.model.r);
+    for (long j = 0; j < std::lround(horizon / c.model.dt); ++j) {
+      sim.step(c.force_basis.col(k), Eigen::VectorXd());
+      z = c.discrete.A1 * z + c.discrete.Af.col(k);
+      Eigen::VectorXd e(2 * m6);
+      e << H * sim.v() - c.HU1 * z.head(c.model.r), H * sim.x() - c.HU1 * z.tail(c.model.r) - D.col(k);
+      expected += c.Cf_diagonal(k) * e * e.transpose();
+    }
+  }
+  EXPECT_GT(expected.topLeftCorner(m6, m6).trace(), 0.0);
+  EXPECT_LT(rel(R0[1], expected), 1e-8);
+  EXPECT_LT(rel(c.model_error_R, model_error_covariances(model, H, g.cases, g.plates, g.noise.gyro_bias_rad_s, true)[1]), 1e-12);
+  // the gyro bias turns each plate's rate rows: b^2 S S^T, S = [e_a x p_ij; e_a x p_jk]
+  const double b = 1e-3;
+  const Eigen::MatrixXd Rb = model_error_covariances(model, H, g.cases, g.plates, b, true, horizon)[1] - R0[1];
+  for (std::size_t i = 0; i < g.plates.size(); ++i) {
+    Eigen::Matrix<double, 6, 3> S;
+    for (int e = 0; e < 3; ++e) S.col(e) << Eigen::Vector3d::Unit(e).cross(g.plates[i].p_ij), Eigen::Vector3d::Unit(e).cross(g.plates[i].p_jk);
+    const Eigen::Index o = 6 * static_cast<Eigen::Index>(i);
+    EXPECT_LT(rel(Rb.block(o, o, 6, 6), b * b * S * S.transpose()), 1e-9);
+  }
+  EXPECT_LT(Rb.bottomRows(m6).norm(), 1e-12 * Rb.norm());  // displacement rows untouched
+  EXPECT_THROW(model_error_covariances(model, H.topRows(6), g.cases, g.plates, 0.0, true), GenerateError);
 }
 
 TEST(Generate, ASingleImuForRSixIsRefusedWithTheObservabilityReport) {

@@ -533,6 +533,13 @@ TEST(Noise, ValidatedAtConstruction) {
   EXPECT_LT((n.R().bottomRightCorner(12, 12) - expected).norm(), 1e-15);
   EXPECT_EQ((n.R().topLeftCorner(12, 12) - 1e-8 * Eigen::MatrixXd::Identity(12, 12)).norm(), 0.0);
   EXPECT_EQ(n.add_truncation_term(MeasurementLayout{2, true}, hu2, Eigen::Vector3d(1, 1, 1), 1.0), Status::size_mismatch);
+  // model error (a generated model_error_R()): added to R over every row
+  SynNoise e = syn_noise();
+  const Eigen::MatrixXd F = random_matrix(24, 3, 6);
+  ASSERT_EQ(e.add_model_error(F * F.transpose()), Status::ok);
+  EXPECT_LT((e.R() - syn_noise().R() - F * F.transpose()).norm(), 1e-15);
+  EXPECT_EQ(e.add_model_error(random_matrix(24, 12, 7)), Status::size_mismatch);
+  EXPECT_EQ(e.add_model_error(-1e3 * Eigen::MatrixXd::Identity(24, 24)), Status::invalid_noise);
 }
 
 TEST(Estimator, DynamicSizeMismatchIsAStatus) {

@@ -1,5 +1,6 @@
 // generate(): the numbers behind the generated headers (MATH.md §3–§8). Choices (output nodes,
 // default noise, default lambda) are documented in emit.hpp and docs/codegen.md.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include "linalg/dense_algebra.hpp"
 #include "proprio/codegen/emit.hpp"
 #include "proprio/codegen/mesh.hpp"
+#include "proprio/codegen/sparse_cholesky.hpp"
 #include "proprio/strategies/steady_state_kalman.hpp"
 
 namespace proprio::codegen {
@@ -148,6 +150,73 @@ std::uint64_t fnv1a64(std::string_view bytes) {
 
 std::string source_hash(const std::filesystem::path& robot_file) { return hash_text(read_bytes(robot_file)); }
 
+// Documented in emit.hpp (docs/codegen.md, "Model error").
+std::vector<Eigen::MatrixXd> model_error_covariances(const FemModel& model, const SparseMatrix& H,
+                                                     const std::vector<GeneratedCase>& cases,
+                                                     const std::vector<ImuPlate>& plates, double gyro_bias, bool rates,
+                                                     double horizon_s) {
+  const Eigen::Index n = model.n(), m6 = 6 * static_cast<Eigen::Index>(plates.size()), ny = rates ? 2 * m6 : m6;
+  if (H.rows() != m6 || H.cols() != n) throw GenerateError("model error: H must be 6m x n");
+  if (!(gyro_bias >= 0.0) || !(horizon_s > 0.0) || !std::isfinite(horizon_s))
+    throw GenerateError("model error: the gyro bias must be >= 0 and the horizon > 0");
+  // Every case's force columns A_e B side by side: one PMI run of the full model (MATH.md §2).
+  std::vector<Eigen::Index> first;
+  Eigen::Index cols = 0;
+  for (const auto& c : cases) first.push_back(cols), cols += c.model.force_inputs;
+  Eigen::MatrixXd U(n, cols);
+  double dt = 0.0;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const GeneratedCase& c = cases[i];
+    const int ci = model.contact_index(c.model.name);
+    U.middleCols(first[i], c.model.force_inputs) = Eigen::MatrixXd(model.contacts[static_cast<std::size_t>(ci)].A_e) * c.force_basis;
+    if (c.HU1.rows() != m6 || c.static_response.rows() != m6 || c.Cf_diagonal.size() != c.model.force_inputs)
+      throw GenerateError("model error: case '" + c.model.name + "' has inconsistent sizes");
+    dt = c.model.dt;
+  }
+  std::vector<Eigen::MatrixXd> out(cases.size(), Eigen::MatrixXd::Zero(ny, ny));
+  if (cols > 0 && dt > 0.0) {
+    const SparseMatrix C = model.C();
+    const SparseMatrix M1 = model.M / dt + 0.5 * C + (0.25 * dt) * model.K;
+    const SparseMatrix M2 = -model.M / dt + 0.5 * C + (0.25 * dt) * model.K;
+    const SparseCholesky M1f(M1, "M1 = M/T + C/2 + K T/4", "is the model clamped?", SparseCholesky::Form::supernodal);
+    Eigen::MatrixXd X = Eigen::MatrixXd::Zero(n, cols), V = X, Vn(n, cols);
+    std::vector<Eigen::MatrixXd> Zc, D;  // each case's reduced state [xi'; xi] per force column, its D
+    for (const auto& c : cases) {
+      Zc.push_back(Eigen::MatrixXd::Zero(2 * c.model.r, c.model.force_inputs));
+      D.push_back(c.static_response - c.HU1 * dense_algebra::Cholesky(c.model.Kr).solve(c.model.Br_f));
+    }
+    const long steps = std::max(1L, std::lround(horizon_s / dt));
+    Eigen::MatrixXd E(ny, 0);
+    for (long k = 0; k < steps; ++k) {
+      Vn = M1f.solve(U - M2 * V - model.K * X);
+      X += (0.5 * dt) * (V + Vn);
+      V = Vn;
+      const Eigen::MatrixXd HX = H * X, HV = H * V;
+      for (std::size_t i = 0; i < cases.size(); ++i) {
+        const GeneratedCase& c = cases[i];
+        const Eigen::Index r = c.model.r, q = c.model.force_inputs;
+        Zc[i] = c.discrete.A1 * Zc[i] + c.discrete.Af;  // unit step of each force component
+        E.resize(ny, q);
+        if (rates) E.topRows(m6) = HV.middleCols(first[i], q) - c.HU1 * Zc[i].topRows(r);
+        E.bottomRows(m6) = HX.middleCols(first[i], q) - c.HU1 * Zc[i].bottomRows(r) - D[i];
+        out[i] += E * c.Cf_diagonal.asDiagonal() * E.transpose();
+      }
+    }
+  }
+  if (rates)
+    for (std::size_t p = 0; p < plates.size(); ++p) {
+      Eigen::Matrix<double, 6, 3> S;
+      for (int e = 0; e < 3; ++e) {
+        const Eigen::Vector3d axis = Eigen::Vector3d::Unit(e);
+        S.col(e) << axis.cross(plates[p].p_ij), axis.cross(plates[p].p_jk);
+      }
+      const Eigen::Index o = 6 * static_cast<Eigen::Index>(p);
+      for (auto& R : out) R.block<6, 6>(o, o) += (gyro_bias * gyro_bias) * S * S.transpose();
+    }
+  for (auto& R : out) R = (0.5 * (R + R.transpose())).eval();
+  return out;
+}
+
 // Documented in emit.hpp (MATH.md §7).
 void restrict_to_observable_forces(GeneratedCase& c, bool rates) {
   const Eigen::Index qc = c.model.force_inputs;
@@ -252,6 +321,11 @@ GeneratedRobot generate(const RobotSpec& robot, const FemModel& model, std::stri
       require_finite(*mm, "case '" + c.model.name + "'");
     g.cases.push_back(std::move(c));
   }
+  // The measurement rows' model error of every case (one full-order run for all of them).
+  report(options, "model error", 0.0);
+  const std::vector<Eigen::MatrixXd> model_error =
+      model_error_covariances(model, H, g.cases, g.plates, options.noise.gyro_bias_rad_s, g.rates);
+  for (std::size_t i = 0; i < g.cases.size(); ++i) g.cases[i].model_error_R = model_error[i];
   // Which cases the sensor set tells apart (MATH.md §11), at the default noise's displacement rows.
   std::vector<Eigen::MatrixXd> responses;
   for (const auto& c : g.cases) responses.push_back(c.static_response * c.force_scale.minCoeff());

@@ -173,6 +173,7 @@ std::string info_header(const GeneratedRobot& g) {
   s += "  static constexpr double force_scale_fraction = " + num(g.noise.force_scale_fraction) + ";\n";
   s += "  static constexpr double force_walk_fraction = " + num(g.noise.force_walk_fraction) + ";\n";
   s += "  static constexpr double process_fraction = " + num(g.noise.process_fraction) + ";\n";
+  s += "  static constexpr double gyro_bias_rad_s = " + num(g.noise.gyro_bias_rad_s) + ";\n";
   s += "};\n\n}  // namespace proprio::robots::" + g.robot.name + "\n";
   return s;
 }
@@ -250,6 +251,8 @@ std::string case_header(const GeneratedRobot& g, std::size_t index) {
   vector_fn(s, "default_R_diagonal", c.R_diagonal, "ny default measurement noise variances (docs/codegen.md)");
   vector_fn(s, "default_Qz_diagonal", c.Qz_diagonal, "2r default process noise variances on Z = [xi'; xi]");
   vector_fn(s, "default_Cf_diagonal", c.Cf_diagonal, "q default force random-walk variances per step (N^2)");
+  matrix_fn(s, "model_error_R", c.model_error_R,
+            "ny x ny: the measurement rows' model error (truncated modes, gyro bias; docs/codegen.md, Noise::add_model_error)");
   matrix_fn(s, "static_gain", c.static_gain,
             "r x 6m: (U_1^T H^T R^-1 H U_1 + lambda Kr)^-1 U_1^T H^T R^-1, R the default displacement noise (3.4)");
   if (c.steady_state_gain.size()) {

@@ -87,7 +87,7 @@ const std::vector<std::string>& generated_names() {
       "chambers", "imus", "outputs", "rates", "placed", "placement_sigma_min", "case_names", "chamber_names",
       "imu_names", "output_names", "output_nodes", "imu_plate_nodes", "imu_sites", "imu_p_ij", "imu_p_jk",
       "imu_plate_sizes", "output_positions", "orientation_std_rad", "rate_std_rad_s", "force_scale_fraction",
-      "force_walk_fraction", "process_fraction",
+      "force_walk_fraction", "process_fraction", "gyro_bias_rad_s",
       // the model type <case>
       "r", "q", "p", "contact_force_components", "contact_case", "pmi_structured", "name", "extra", "alpha", "beta",
       "energy_retained", "lowest_frequency_hz", "A1", "Af", "Ap", "Mr", "Cr", "Kr", "Brf", "Brp", "projection_gain",
@@ -96,7 +96,7 @@ const std::vector<std::string>& generated_names() {
       // the sensor-set type <case>_sensors
       "model", "observable", "pressures", "hu1_rank", "augmented_rank", "lambda", "has_steady_state_gain", "HU1",
       "static_response", "HU2", "hu1_singular_values", "default_R_diagonal", "default_Qz_diagonal",
-      "default_Cf_diagonal", "static_gain", "steady_state_gain",
+      "default_Cf_diagonal", "model_error_R", "static_gain", "steady_state_gain",
       // full::mesh and full::<case>
       "coordinates", "global_of_free", "node_data", "global_of_free_data", "U1", "Phi"};
   return names;

@@ -45,13 +45,16 @@ class GenerateError : public Error {
 ///    C_f = diag((force_walk_fraction f0_k)^2);
 ///  - Q_z absorbs model error: `process_fraction` of the static response's scale s_i =
 ///    max_k |(Kr^-1 Br_f)_ik| f0_k on xi, times omega_1 (lowest reduced natural frequency, rad/s)
-///    on xi'.
+///    on xi';
+///  - the gyro's residual bias after an at-rest calibration, `gyro_bias_rad_s` per axis, enters the
+///    measurement rows' model error (model_error_covariances(), docs/codegen.md "Model error").
 struct DefaultNoise {
   double orientation_std_rad = 0.0087;  ///< 0.5 degree tilt (accelerometer-fused orientation)
   double rate_std_rad_s = 0.005;        ///< gyro rate noise (MPU-9250 class, ~1 kHz bandwidth)
   double force_scale_fraction = 0.05;   ///< f0: 5% of the robot's length at the farthest node
   double force_walk_fraction = 0.05;    ///< C_f per step, relative to f0
   double process_fraction = 1e-3;       ///< Q_z, relative to the static response
+  double gyro_bias_rad_s = 8.7e-4;      ///< 0.05 deg/s: MPU-9250 class after an at-rest calibration
 };
 
 struct GenerateOptions {
@@ -105,6 +108,8 @@ struct GeneratedCase {
   Eigen::VectorXd R_diagonal;       ///< default measurement noise, (rates ? 12 : 6) m
   Eigen::VectorXd Qz_diagonal;      ///< 2r
   Eigen::VectorXd Cf_diagonal;      ///< q
+  /// ny x ny: the measurement rows' model error (model_error_covariances(), docs/codegen.md)
+  Eigen::MatrixXd model_error_R;
   Eigen::MatrixXd static_gain;      ///< r x 6m: (U_1^T H^T R^-1 H U_1 + lambda Kr)^-1 U_1^T H^T R^-1 (3.4)
   Eigen::MatrixXd steady_state_gain;  ///< (2r + q) x ny, empty when the DARE did not settle
   double dare_residual = 0.0;
@@ -143,6 +148,33 @@ struct GeneratedRobot {
 /// direction does. (The reduction keeps every input's static response, so on generate()'s path
 /// only a degenerate A_e can lose a direction.)
 void restrict_to_observable_forces(GeneratedCase& c, bool rates);
+
+/// The measurement rows' model error of every case (docs/codegen.md, "Model error"; MATH.md §6):
+/// the covariance R_model (ny x ny, rows as in include/proprio/sensors.hpp, [rates of every IMU;
+/// displacements of every IMU]) of what the case's reduced model misses at the sensors under the
+/// force process the generator assumes, plus the IMU front end's gyro bias.
+///  - Truncation: E(j) = [H v_j - H U_1 xi'_j; H x_j - H U_1 xi_j - D] (12m x q; 6m rows without
+///    rates), the full model's PMI response minus the reduced model's (MATH.md §4) j samples after
+///    a unit step of each force component from rest, D = H K^-1 A_e - H U_1 Kr^-1 Brf the static
+///    correction (so the displacement rows are those of a model that holds the full static
+///    response, the moving-contact estimator's D f; E(j) -> 0). The force is the random walk of
+///    MATH.md §4, f_{k+1} = f_k + w_k, w ~ N(0, C_f): a sum of steps, each followed by E, so the
+///    stationary covariance of the error is sum_{j=1..J} E(j) C_f E(j)^T. The truncated modes'
+///    share (the next Hankel columns U_2 and everything beyond) rings and settles within tens of
+///    milliseconds on the built-in robots; J covers `horizon_s` (the rest, the retained modes'
+///    slow Galerkin mismatch, is not counted).
+///  - The IMU front end: a gyro bias of b rad/s per axis turns each plate's rate rows by
+///    [b e_a x p_ij; b e_a x p_jk]: b^2 S S^T per IMU block. The accelerometer's tilt under
+///    acceleration and the bias's tilt offset b / k depend on the online attitude filter's gain k
+///    and are not included (docs/codegen.md).
+/// Pressure inputs are not included (the chambers' pressures are measured inputs). One
+/// simulation of the full model with every case's force columns at once (one factor of M1).
+/// Needs each case's discrete model, HU1, static_response and Cf_diagonal; throws GenerateError
+/// on inconsistent sizes or a non-positive horizon.
+std::vector<Eigen::MatrixXd> model_error_covariances(const FemModel& model, const SparseMatrix& H,
+                                                     const std::vector<GeneratedCase>& cases,
+                                                     const std::vector<ImuPlate>& plates, double gyro_bias, bool rates,
+                                                     double horizon_s = 0.25);
 
 /// Run the whole pipeline on a robot file (its bytes are hashed into the banner).
 GeneratedRobot generate(const std::filesystem::path& robot_file, const GenerateOptions& options = {});

@@ -108,6 +108,7 @@ struct info {
   static constexpr double force_scale_fraction = 0.05;
   static constexpr double force_walk_fraction = 0.05;
   static constexpr double process_fraction = 0.001;
+  static constexpr double gyro_bias_rad_s = 0.00087;
 };
 
 }  // namespace proprio::robots::bar
