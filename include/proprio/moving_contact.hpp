@@ -191,8 +191,8 @@ struct MovingCase {
   }
 
   /// One Kalman step in information form on the remnant-free measurement y1 (header comment).
-  /// Writes the posterior into (x, p) and the innovation log-likelihood into ll; false (x, p
-  /// untouched) if a factorization fails. ws: the caller's workspace (members, no temporaries
+  /// Writes the posterior into (x, p), the innovation log-likelihood into ll and the normalized
+  /// innovation squared nu^T S^-1 nu into nis; false (x, p untouched) if a factorization fails. ws: the caller's workspace (members, no temporaries
   /// on the heap).
   struct Workspace {
     X xm, b, jx, dx;
@@ -200,7 +200,7 @@ struct MovingCase {
     Vec<ny> ry;
     Eigen::LLT<P> llt_pm, llt_info;
   };
-  bool step(X& x, P& p, const Vec<ny>& y1, double& ll, Workspace& ws) const noexcept {
+  bool step(X& x, P& p, const Vec<ny>& y1, double& ll, double& nis, Workspace& ws) const noexcept {
     predict_into(x, p, ws);
     ws.llt_pm.compute(ws.pm);
     if (ws.llt_pm.info() != Eigen::Success) return false;
@@ -228,6 +228,7 @@ struct MovingCase {
     x = ws.xm + ws.dx;
     p = ws.pp;
     ll = l;
+    nis = quad;
     return true;
   }
   /// Prediction only (a masked sample).
@@ -365,6 +366,9 @@ class MovingContactEstimator {
   const std::array<double, N>& leads() const noexcept { return best_lead_; }
   /// The active filter's last innovation log-likelihood (without the -ny/2 log 2 pi constant).
   double last_log_likelihood() const noexcept { return ll_active_; }
+  /// The active filter's last normalized innovation squared nu^T S^-1 nu over all ny rows
+  /// (MATH.md §11: chi-square with ny degrees of freedom for a consistent filter).
+  double last_nis() const noexcept { return nis_active_; }
   /// Contact force of the active case in contact x, y, z (force_basis() of the case).
   const Eigen::Vector3d& force() const noexcept { return force_; }
   /// Output-node displacements: the active state plus every remnant (superposition).
@@ -378,6 +382,7 @@ class MovingContactEstimator {
     samples_ = 0;
     switches_ = 0;
     ll_active_ = 0.0;
+    nis_active_ = 0.0;
     force_.setZero();
     shape_.setZero();
     active_ = opt_.initial_case < N ? opt_.initial_case : 0;
@@ -435,7 +440,7 @@ class MovingContactEstimator {
     detail::visit_index<N>(active_, [&](auto A) {
       constexpr std::size_t a = decltype(A)::value;
       auto& s = std::get<a>(state_);
-      active_ok = std::get<a>(consts_).step(s.active.x, s.active.p, y1_, ll_active_, s.ws);
+      active_ok = std::get<a>(consts_).step(s.active.x, s.active.p, y1_, ll_active_, nis_active_, s.ws);
     });
     if (!active_ok) return Status::numerical_failure;  // remnants advanced, as time did
     // 4. the challengers: lead += their log-likelihood - the active one's
@@ -445,10 +450,10 @@ class MovingContactEstimator {
       for (int k = 0; k < Slots; ++k) {
         Challenger& ch = ch_[b][static_cast<std::size_t>(k)];
         if (!ch.alive) continue;
-        double ll = 0.0;
+        double ll = 0.0, nis = 0.0;
         yc_ = y1_ - y_spawn_[b][static_cast<std::size_t>(k)];
         auto& f = s.challenger[static_cast<std::size_t>(k)];
-        if (!std::get<b>(consts_).step(f.x, f.p, yc_, ll, s.ws)) {
+        if (!std::get<b>(consts_).step(f.x, f.p, yc_, ll, nis, s.ws)) {
           ch.alive = false;
           continue;
         }
@@ -669,6 +674,7 @@ class MovingContactEstimator {
   bool initialized_ = false, pending_ = false;
   int waited_ = 0;
   double ll_active_ = 0.0;
+  double nis_active_ = 0.0;
   std::uint64_t samples_ = 0, switches_ = 0;
 };
 

@@ -82,19 +82,22 @@ TEST(MovingContact, ExactSuperpositionIsIdentifiedWithoutFalseAlarms) {
   ChainReducedSuperposition truth;
   std::mt19937 gen(3);
   int right = 0, counted = 0;
-  double f_err2 = 0.0, f_norm2 = 0.0;
+  double f_err2 = 0.0, f_norm2 = 0.0, nis = 0.0;
   for (int k = 0; k < 4 * dwell; ++k) {
     const int c = schedule[k / dwell];
     const Vec<24> y = noisy(truth.step(c, press(k)), gen);
     ASSERT_EQ(est->step(y), Status::ok) << "sample " << k;
     if (k % dwell >= 100) {
       ++counted;
+      nis += est->last_nis();
       right += static_cast<int>(est->active_case()) == c;
       f_err2 += (est->force() - press(k)).squaredNorm();
       f_norm2 += press(k).squaredNorm();
     }
   }
   EXPECT_EQ(right, counted);
+  // R is the simulated noise: the active filter is consistent, its NIS mean near ny = 24 (MATH.md §11)
+  EXPECT_NEAR(nis / counted, 24.0, 0.1 * 24.0);
   EXPECT_EQ(est->switches(), 3u);  // exactly the three moves
   EXPECT_LT(std::sqrt(f_err2 / f_norm2), 0.05);
 }
