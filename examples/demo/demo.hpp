@@ -51,6 +51,7 @@ struct Settings {
   bool quick = false;
   double settle_s = 0.2;  ///< metrics ignore the first settle_s seconds (the inputs' fade-in)
   Seeds seeds;
+  std::string robot = "both";  ///< --robot: "bar", "pneunet" or "both" studies
 };
 
 /// One built-in robot, meshed, assembled and reduced (for the cases the studies need) once.

@@ -58,8 +58,14 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
 
   StaticLeastSquaresOptions options;
   options.lambda = StudySensors::lambda;
-  auto est = std::make_unique<StaticEstimator>(with_heading_drift<bar::info, StudyCase, StudySensors>(default_noise<StudyCase, StudySensors>()),
-                                               options);
+  const auto noise = with_heading_drift<bar::info, StudyCase, StudySensors>(default_noise<StudyCase, StudySensors>());
+  auto est = std::make_unique<StaticEstimator>(noise, options);
+  // Consistency (MATH.md §11): the displacement rows' residual y_d - H U_1 xi^, whitened by the
+  // estimator's R_d, is chi-square with 6m - r degrees of freedom when R_d is right (least
+  // squares fits r of the 6m rows; the prior lambda Kr shrinks the fit a little).
+  constexpr int nd = 6 * StudySensors::imus;
+  const Eigen::LLT<Eigen::MatrixXd> Rd(noise.R().bottomRightCorner(nd, nd));
+  const Eigen::MatrixXd HU1 = StudySensors::HU1();
   if (est->status() != Status::ok) throw codegen::Error(std::string("bar static estimator: ") + to_string(est->status()));
   ImuFrontEnd<bar::info, StudySensors> imu(run.model, s.seeds.bar_static_imu);
   imu.level_on_first_sample();  // the run starts at the static equilibrium (bar_inputs)
@@ -75,6 +81,7 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
     Status st = Status::ok;
     tr.latency_ns.push_back(timed_ns([&] { st = est->step(y, imu.mask()); }));
     tr.status.push_back(static_cast<int>(st));
+    tr.nis.push_back(Rd.matrixL().solve(Eigen::VectorXd(y.tail(nd) - HU1 * est->xi())).squaredNorm());
     xhat.noalias() = red.U1 * est->xi();
     const Eigen::Vector3d f = StudyCase::force_basis() * est->force();  // contact x, y, z (MATH.md §7)
     xproj.noalias() = Phi * f;
@@ -109,6 +116,7 @@ StudyResult bar_static_study(const RobotRun& run, const Settings& s) {
   j["projected_shape_rel_rms_error"] = projected["shape_rel_rms_error"];
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j["step_latency_ns_median"] = median(tr.latency_ns);
+  j.update(nis_metrics(tr, nd - StudyCase::r, s.settle_s));
   double tip_max = 0.0, tip2 = 0.0;
   for (const auto& u : tr.probe_true) tip_max = std::max(tip_max, u.norm()), tip2 += u.squaredNorm();
   j["tip_displacement_max_over_length"] = tip_max / bar::info::length;

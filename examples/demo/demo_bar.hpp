@@ -28,10 +28,6 @@ inline constexpr double kForceCutoffHz = 0.15;
 inline constexpr double kMovingMeanOverRms = 3.0;
 inline constexpr double kMovingRmsFraction = 0.03;
 inline constexpr double kMovingTaperS = 0.0;
-// The moving-contact estimator's factor on the rate rows' noise variance (docs/demo.md: the
-// reduced models miss the first milliseconds of a move's response, which the gyro rows see
-// most; measured on four records, not derived: x 600 and x 3000 lose dwells, x 1000-1500 none).
-inline constexpr double kMovingRateNoiseScale = 1000.0;
 // The static bank's identification force prior (StaticLeastSquaresOptions::identification_force_sigma)
 // in units of the moving force's random-part RMS: 30, about 10x the mean force (kMovingMeanOverRms).
 // Chosen on the noise-free per-sample leads of the true case over every other, from the generated
@@ -77,6 +73,7 @@ Trace replay_record(Est& est, const BarRecord& rec, std::vector<BarLeads>* leads
     tr.case_est.push_back(static_cast<int>(est.active_case()));
     if constexpr (requires { est.leads(); })
       if (leads) leads->push_back(est.leads());
+    if constexpr (requires { est.last_nis(); }) tr.nis.push_back(est.last_nis());
   }
   return tr;
 }

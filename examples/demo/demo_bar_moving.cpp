@@ -21,23 +21,21 @@ bool every_case_estimates_xyz(std::index_sequence<I...>) {
 }
 
 // The MovingContactEstimator's noise for one case (docs/demo.md, "Moving contact"): the
-// generator's default with the heading-drift term; the rate rows' variance x rate_scale (the
-// reduced models miss the first milliseconds of a move's response, which the gyro rows see most);
-// C_f x 0.01 on the force directions the IMUs see (`visible`, contact x, y, z) and x 1e-6 on the
-// others (the bar's axial force: a random walk there is state the IMUs cannot correct, and it
-// leaks into the rates).
+// generator's default with the heading-drift term and, with `model_error`, the generated model
+// error (the truncated modes' lag behind a change of the force, which the rate rows see most, and
+// the gyro bias: docs/codegen.md); C_f x 0.01 on the force directions the IMUs see (`visible`,
+// contact x, y, z) and x 1e-6 on the others (the bar's axial force: a random walk there is state
+// the IMUs cannot correct, and it leaks into the rates).
 template <std::size_t I>
-NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(double rate_scale, const Eigen::MatrixXd& visible) {
+NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(bool model_error, const Eigen::MatrixXd& visible) {
   using M = CaseModel<I>;
   using S = CaseSensors<I>;
   auto n = with_heading_drift<bar::info, M, S>(default_noise<M, S>(), kHeadingDriftRad);
-  auto R = n.R();
-  constexpr int nd = 6 * S::imus;
-  R.template topLeftCorner<nd, nd>() *= rate_scale;
+  if (model_error) n = with_model_error<M, S>(n);
   const Eigen::MatrixXd Pv = M::force_basis().transpose() * visible * visible.transpose() * M::force_basis();
   const Eigen::MatrixXd T = 0.1 * Pv + 1e-3 * (Eigen::MatrixXd::Identity(M::q, M::q) - Pv);
   const Mat<M::q, M::q> Cf = T * n.Cf() * T;
-  auto out = NoiseFor<M, S>::make(R, n.Qz(), Cf);
+  auto out = NoiseFor<M, S>::make(n.R(), n.Qz(), Cf);
   if (!out.valid()) throw codegen::Error(std::string("moving-contact noise of case ") + M::name + " is not valid");
   return out;
 }
@@ -45,22 +43,22 @@ NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(double rate_scale, const E
 using Detector = MovingContactEstimator<bar::cases>;
 
 template <std::size_t... I>
-std::unique_ptr<Detector> make_detector(std::index_sequence<I...>, const MovingContactOptions& o, double rate_scale,
+std::unique_ptr<Detector> make_detector(std::index_sequence<I...>, const MovingContactOptions& o, bool model_error,
                                         const Eigen::MatrixXd& visible) {
-  return std::make_unique<Detector>(Detector::NoiseTuple{detector_noise<I>(rate_scale, visible)...}, o);
+  return std::make_unique<Detector>(Detector::NoiseTuple{detector_noise<I>(model_error, visible)...}, o);
 }
 
-// One setting of the moving-contact estimator: its options and the rate rows' variance factor.
+// One setting of the moving-contact estimator: its options and whether R has the model error.
 struct DetectorSetting {
   std::string label;
   MovingContactOptions options;
-  double rate_scale;
+  bool model_error = true;
 };
 
 nlohmann::json setting_json(const DetectorSetting& d) {
   const MovingContactOptions& o = d.options;
   return {{"setting", d.label},
-          {"rate_noise_scale", d.rate_scale},
+          {"model_error_term", d.model_error},
           {"spawn_every", o.spawn_every},
           {"window", o.window},
           {"threshold", o.threshold},
@@ -137,31 +135,31 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   base.initial_case = static_cast<std::size_t>(schedule.front());
   base.challenger_force_sigma = 0.3 * force_mean;
   base.initial_force_variance = force_mean * force_mean;
-  std::vector<DetectorSetting> settings{{"reported", base, kMovingRateNoiseScale}};
-  settings.push_back({"rate rows x 300", base, 300.0});
-  settings.push_back({"rate rows x 3000", base, 3000.0});
+  std::vector<DetectorSetting> settings{{"reported", base, true}};
+  settings.push_back({"no model-error term", base, false});
   {
     MovingContactOptions o = base;
     o.margin = 0.0;
-    settings.push_back({"no margin", o, kMovingRateNoiseScale});
+    settings.push_back({"no margin", o, true});
   }
   {
     MovingContactOptions o = base;
     o.spawn_every = 5;
     o.window = 5;
-    settings.push_back({"spawn every 5, window 5", o, kMovingRateNoiseScale});
+    settings.push_back({"spawn every 5, window 5", o, true});
   }
   nlohmann::json sweep = nlohmann::json::array();
   Trace tr;
   std::vector<BarLeads> leads;
   for (std::size_t i = 0; i < settings.size(); ++i) {
-    auto est = make_detector(std::make_index_sequence<bar::cases::count>{}, settings[i].options, settings[i].rate_scale, visible);
+    auto est = make_detector(std::make_index_sequence<bar::cases::count>{}, settings[i].options, settings[i].model_error, visible);
     if (est->status() != Status::ok) throw codegen::Error(std::string("bar moving-contact estimator: ") + to_string(est->status()));
     Trace t = replay_record(*est, rec, i == 0 ? &leads : nullptr);
     nlohmann::json m = identification_metrics(t, 0.05);
     m.update(setting_json(settings[i]));
     m["force_rel_rms_error"] = force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s)["force_rel_rms_error"]["total"];
     m["case_identification_accuracy_per_dwell"] = per_dwell_accuracy(t, 0.05);
+    m.update(nis_metrics(t, Detector::ny, s.settle_s));
     sweep.push_back(m);
     if (i == 0) tr = std::move(t);
   }
@@ -212,6 +210,7 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   j.update(shape_metrics(tr, static_cast<int>(out_nodes.size()), s.settle_s));
   j.update(force_metrics(tr.force_true, tr.force_est, visible, tr.dt, s.settle_s));
   j.update(identification_metrics(tr, 0.05));
+  j.update(nis_metrics(tr, Detector::ny, s.settle_s));
   j["case_identification_accuracy_per_dwell"] = per_dwell_accuracy(tr, 0.05);
   j["identification_settings"] = setting_json(settings[0]);
   j["identification_sweep"] = sweep;
@@ -254,14 +253,16 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
      << "| shape relative RMS error (output nodes) | " << fmt(j["shape_rel_rms_error"].get<double>()) << " |\n"
      << "| force relative RMS error (observable directions) | " << fmt(j["force_rel_rms_error"]["total"].get<double>()) << " |\n"
      << "| step latency, median | " << fmt(j["step_latency_ns_median"].get<double>()) << " ns |\n"
+     << "| NIS mean (dimension " << Detector::ny << "), in the 95 % band | " << fmt(j["nis_mean"].get<double>()) << ", "
+     << fmt(j["nis_in_95_band_fraction"].get<double>()) << " |\n"
      << "| static bank (comparison): accuracy, force error | " << fmt(bank_metrics["case_identification_accuracy"].get<double>())
      << ", " << fmt(bank_metrics["force_rel_rms_error"].get<double>()) << " |\n\n"
      << "![moving contact](figures/bar_moving_contact.png)\n\n"
      << "![identification leads](figures/bar_identification_scores.png)\n\n"
-     << "Sensitivity (same record; rate rows: the factor on the rate rows' noise variance):\n\n"
-     << "| setting | rate rows | accuracy | switch latency | force error |\n|---|---|---|---|---|\n";
+     << "Sensitivity (same record; model error: R with the generated model-error term):\n\n"
+     << "| setting | model error | accuracy | switch latency | force error |\n|---|---|---|---|---|\n";
   for (const auto& m : sweep)
-    md << "| " << m["setting"].get<std::string>() << " | x" << m["rate_noise_scale"].get<double>() << " | "
+    md << "| " << m["setting"].get<std::string>() << " | " << (m["model_error_term"].get<bool>() ? "yes" : "no") << " | "
        << fmt(m["case_identification_accuracy"].get<double>()) << " | " << fmt(m["switch_latency_ms"].get<double>()) << " ms | "
        << fmt(m["force_rel_rms_error"].get<double>()) << " |\n";
   md << "\n";

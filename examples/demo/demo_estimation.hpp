@@ -106,6 +106,16 @@ NoiseFor<Model, Sensors> default_noise() {
   return n;
 }
 
+/// The noise `n` with the generated measurement rows' model error added to R
+/// (Sensors::model_error_R(): what the reduced model misses at the sensors under the
+/// generator's force process, and the gyro bias; docs/codegen.md "Model error").
+template <class Model, class Sensors>
+NoiseFor<Model, Sensors> with_model_error(NoiseFor<Model, Sensors> n) {
+  if (n.add_model_error(Sensors::model_error_R()) != Status::ok)
+    throw codegen::Error(std::string("model-error term of case ") + Model::name + " gives an invalid R");
+  return n;
+}
+
 /// The default noise with the truncation term of MATH.md §6 added to R:
 ///   R_eff = R + c (H U_2) diag(sigma_2) (H U_2)^T   (rates: c omega_1^2 on the velocity block).
 /// The Hankel values are in the reduction's weighted input units; c converts them to metres^2 by

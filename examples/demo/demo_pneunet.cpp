@@ -135,46 +135,34 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
 
   // 2. The generated Kalman filter on the record, as the real-time loop would run it, for a few
   //    noise settings; the first is the reported one, the others show the sensitivity. The
-  //    reported one models what is known of the sensors: the pressure readings' noise in Q_z
-  //    (with_pressure_noise), and the gyro-rate rows' sigma x3, about twice their measured RMS
-  //    disagreement with H v (imu_error_over_assumed_noise), because that disagreement is slow
-  //    (lag-1 autocorrelation 0.9), not white. No truncation term: replayed on the noise-free
-  //    H x, H v of the full-order truth the truncated modes change the force error by < 0.001,
-  //    and the term's extra R only slows the filter (docs/demo.md). Rate noise x3 and x10 are
-  //    within 0.003 of each other on the quick and the full record; x3 is the smaller
-  //    inflation. The momentum observer runs on the reported filter's state (the thesis's
-  //    arrangement, §4.2).
+  //    reported one models what is known of the sensors and the model: the pressure readings'
+  //    noise in Q_z (with_pressure_noise) and the generated model error in R (with_model_error:
+  //    the truncated modes' lag behind the force and the gyro bias, docs/codegen.md). The
+  //    truncation term of MATH.md §6 (noise_with_truncation_term) is in the sweep. The momentum
+  //    observer runs on the reported filter's state (the thesis's arrangement, §4.2).
   struct KalmanSetting {
     const char* name;
     double process_scale;  ///< Q_z = process_scale * the generator's default
     double walk_scale;     ///< C_f = walk_scale * the generator's default
     bool truncation;       ///< R with the truncation term of MATH.md §6
     bool gate;             ///< chi-square innovation gate on
-    double rate_noise_scale = 1.0;  ///< sigma of the gyro-rate rows x this (their measured disagreement)
+    bool model_error = false;       ///< R with the generated model error (with_model_error)
     bool heading_drift = false;     ///< R with the heading-drift term (with_heading_drift)
     bool rate_truncation_per_column = false;  ///< truncation term's rate block with each U_2 column's frequency
     bool pressure_noise = false;    ///< Q_z with the pressure readings' noise (with_pressure_noise)
   };
-  const std::vector<KalmanSetting> settings = {{"pressure-noise term, rate noise x3", 1.0, 1.0, false, true, 3.0, false, false, true},
-                                               {"pressure-noise term", 1.0, 1.0, false, true, 1.0, false, false, true},
-                                               {"pressure-noise term, rate noise x10", 1.0, 1.0, false, true, 10.0, false, false, true},
-                                               {"pressure-noise term, rate noise x3, truncation term", 1.0, 1.0, true, true, 3.0, false, false, true},
-                                               {"pressure-noise term, rate noise x3, heading drift", 1.0, 1.0, false, true, 3.0, true, false, true},
-                                               {"pressure-noise term, rate noise x3, C_f x0.1", 1.0, 0.1, false, true, 3.0, false, false, true},
-                                               {"pressure-noise term, rate noise x3, C_f x10", 1.0, 10.0, false, true, 3.0, false, false, true},
-                                               {"truncation term, rate noise x10", 1.0, 1.0, true, true, 10.0},
-                                               {"truncation term, rate noise x3", 1.0, 1.0, true, true, 3.0},
-                                               {"truncation term, heading drift", 1.0, 1.0, true, true, 1.0, true},
-                                               {"truncation term, U_2 column frequencies on rates", 1.0, 1.0, true, true, 1.0, false, true},
-                                               {"truncation term, U_2 column frequencies, rate noise x3", 1.0, 1.0, true, true, 3.0, false, true},
-                                               {"truncation term, rate noise x3, heading drift", 1.0, 1.0, true, true, 3.0, true},
-                                               {"truncation term, rate noise x10, heading drift", 1.0, 1.0, true, true, 10.0, true},
-                                               {"defaults + truncation term", 1.0, 1.0, true, true},
+  const std::vector<KalmanSetting> settings = {{"pressure-noise term, model-error term", 1.0, 1.0, false, true, true, false, false, true},
+                                               {"pressure-noise term", 1.0, 1.0, false, true, false, false, false, true},
+                                               {"pressure-noise term, model-error term, heading drift", 1.0, 1.0, false, true, true, true, false, true},
+                                               {"pressure-noise term, model-error term, C_f x0.1", 1.0, 0.1, false, true, true, false, false, true},
+                                               {"pressure-noise term, model-error term, C_f x10", 1.0, 10.0, false, true, true, false, false, true},
+                                               {"pressure-noise term, model-error term, truncation term", 1.0, 1.0, true, true, true, false, false, true},
+                                               {"model-error term", 1.0, 1.0, false, true, true},
+                                               {"truncation term", 1.0, 1.0, true, true},
+                                               {"truncation term, U_2 column frequencies on rates", 1.0, 1.0, true, true, false, false, true},
                                                {"generator defaults", 1.0, 1.0, false, true},
                                                {"defaults + truncation term, no gate", 1.0, 1.0, true, false},
-                                               {"truncation term, Q_z x100", 100.0, 1.0, true, true},
-                                               {"truncation term, C_f x10", 1.0, 10.0, true, true},
-                                               {"truncation term, C_f x0.1", 1.0, 0.1, true, true}};
+                                               {"truncation term, Q_z x100", 100.0, 1.0, true, true}};
   // Squared frequency of each truncated column (Rayleigh quotient on the full model), for the
   // rate block of the truncation term (noise_with_truncation_term).
   Eigen::VectorXd u2_omega2(red.U2.cols());
@@ -194,14 +182,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     const KalmanSetting& ks = settings[si];
     Noise noise = ks.truncation ? noise_with_truncation_term<Model, Sensors>(ks.rate_truncation_per_column ? &u2_omega2 : nullptr)
                                 : default_noise<Model, Sensors>();
-    if (ks.rate_noise_scale != 1.0) {
-      // The gyro-rate rows disagree with H v of the true state by far more than the generator's
-      // rate noise (imu_error_over_assumed_noise, docs/demo.md).
-      Eigen::Matrix<double, Noise::ny, Noise::ny> R = noise.R();
-      const int nv = 6 * Sensors::imus;
-      R.topLeftCorner(nv, nv) *= ks.rate_noise_scale * ks.rate_noise_scale;
-      noise = Noise::make(R, noise.Qz(), noise.Cf());
-    }
+    if (ks.model_error) noise = with_model_error<Model, Sensors>(noise);
     if (ks.heading_drift) noise = with_heading_drift<pn::info, Model, Sensors>(noise);
     noise = Noise::make(noise.R(), ks.process_scale * noise.Qz(), ks.walk_scale * noise.Cf());
     if (ks.pressure_noise) noise = with_pressure_noise(noise, kPressureNoisePa);
@@ -234,7 +215,7 @@ std::vector<StudyResult> run_pneunet_studies(const Settings& s) {
     }
     nlohmann::json m = {{"setting", ks.name}, {"process_noise_scale", ks.process_scale}, {"force_walk_scale", ks.walk_scale},
                         {"truncation_term", ks.truncation}, {"pressure_noise_term", ks.pressure_noise},
-                        {"rate_noise_scale", ks.rate_noise_scale}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
+                        {"model_error_term", ks.model_error}, {"gate", ks.gate}, {"rejections", kalman->rejections()}};
     m.update(shape_metrics(t, run.model.n() / 3, s.settle_s));
     m.update(force_metrics(t.force_true, t.force_est, visible, t.dt, s.settle_s));
     sweep.push_back(m);

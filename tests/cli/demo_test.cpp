@@ -28,26 +28,36 @@ constexpr double kPneuNetShapeBound = 0.10;
 constexpr double kPneuNetForceBound = 0.3;
 
 // What `proprio-demo --quick --out PROPRIO_DEMO_DIR` wrote (the ctest fixture demo.quick_run,
-// which also fails if the program exits non-zero).
+// which also fails if the program exits non-zero), and `--quick --seed 1 --robot bar --out
+// PROPRIO_DEMO_SEED_DIR` (demo.quick_run_second_seed).
 struct Demo {
   nlohmann::json summary;
   fs::path dir;
 };
 
+Demo read_demo(const fs::path& dir) {
+  Demo r;
+  r.dir = dir;
+  std::ifstream in(r.dir / "summary.json");
+  if (in) r.summary = nlohmann::json::parse(in);
+  return r;
+}
 const Demo& quick_demo() {
-  static const Demo d = [] {
-    Demo r;
-    r.dir = PROPRIO_DEMO_DIR;
-    std::ifstream in(r.dir / "summary.json");
-    if (in) r.summary = nlohmann::json::parse(in);
-    return r;
-  }();
+  static const Demo d = read_demo(PROPRIO_DEMO_DIR);
+  return d;
+}
+const Demo& second_seed_demo() {
+  static const Demo d = read_demo(PROPRIO_DEMO_SEED_DIR);
   return d;
 }
 
-const nlohmann::json& study(const std::string& name) {
+const nlohmann::json& study(const std::string& name, const Demo& d = quick_demo()) {
   static const nlohmann::json none;
-  for (const auto& s : quick_demo().summary.at("studies"))
+  if (!d.summary.is_object()) {
+    ADD_FAILURE() << "no " << (d.dir / "summary.json") << ": did its demo run fail?";
+    return none;
+  }
+  for (const auto& s : d.summary.at("studies"))
     if (s.at("study") == name) return s;
   ADD_FAILURE() << "no study " << name;
   return none;
@@ -70,6 +80,10 @@ TEST(Demo, SummaryHasEveryStudyAndKey) {
   EXPECT_TRUE(study("bar_moving_contact").contains("case_identification_accuracy_per_dwell"));
   EXPECT_TRUE(study("bar_moving_contact").contains("static_bank_comparison"));
   EXPECT_EQ(d.summary.at("targets").size(), 5u);
+  // filter consistency (MATH.md §11) of every study's reported estimator
+  for (const char* name : {"bar_static", "bar_moving_contact", "pneunet_kalman"})
+    for (const char* key : {"nis_mean", "nis_dimension", "nis_in_95_band_fraction"})
+      EXPECT_TRUE(study(name).contains(key)) << name << " lacks " << key;
 }
 
 // Without --seed the committed seeds and schedule (docs/demo.md, "Seeds"), recorded in the summary.
@@ -107,6 +121,23 @@ TEST(Demo, MovingContactIsIdentified) {
     EXPECT_GT(dwell.get<double>(), kMovingDwellBound);
   EXPECT_LT(s.at("force_rel_rms_error").at("total").get<double>(), kMovingForceBound);
   EXPECT_GE(s.at("contact_changes").get<int>(), 1);
+}
+
+// The bar's studies on a second seed (inputs, IMU noise and schedule drawn from --seed 1,
+// docs/demo.md "Seeds"): the same bounds.
+TEST(Demo, SecondSeedPassesTheBarBounds) {
+  const Demo& d = second_seed_demo();
+  ASSERT_TRUE(d.summary.is_object()) << "no " << (d.dir / "summary.json") << ": did demo.quick_run_second_seed fail?";
+  EXPECT_EQ(d.summary.at("seed"), 1);
+  EXPECT_EQ(d.summary.at("studies").size(), 2u);  // --robot bar
+  const nlohmann::json& b = study("bar_static", d);
+  EXPECT_LT(b.at("shape_rel_rms_error").get<double>(), kBarShapeBound);
+  EXPECT_LT(b.at("force_rel_rms_error").at("total").get<double>(), kBarForceBound);
+  const nlohmann::json& m = study("bar_moving_contact", d);
+  EXPECT_NE(m.at("schedule"), study("bar_moving_contact").at("schedule"));
+  EXPECT_GT(m.at("case_identification_accuracy").get<double>(), kMovingAccuracyBound);
+  for (const auto& dwell : m.at("case_identification_accuracy_per_dwell")) EXPECT_GT(dwell.get<double>(), kMovingDwellBound);
+  EXPECT_LT(m.at("force_rel_rms_error").at("total").get<double>(), kMovingForceBound);
 }
 
 TEST(Demo, PneuNetKalmanFilterRecoversTipForceAndShape) {
