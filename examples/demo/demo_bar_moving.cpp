@@ -20,22 +20,35 @@ bool every_case_estimates_xyz(std::index_sequence<I...>) {
   return (CaseModel<I>::force_basis().isIdentity() && ...);
 }
 
+// The model error of a move (docs/demo.md, "Moving contact"). Each case's model_error_R()
+// (docs/codegen.md, "Model error") is sum_j E_b(j) C_f,b E_b(j)^T, the reduced model's step-response
+// error under the generator's force random walk C_f,b per sample. A move is one step of the whole
+// force, whose prior variance is the detector's `initial_force_variance` s^2 per component, and its
+// error rings out within about one challenger window of W samples (10-30 ms against W = 20): per
+// sample of the window, sum_j E_b(j) s^2 E_b(j)^T / W = model_error_R() s^2 / (W C_f,b), with
+// C_f,b of the case's first (bending) component. The cases share the mean of it over the cases: the
+// detector compares its hypotheses by likelihood, and with each case's own term a case whose term
+// is large (seg0, whose load strains imu0's plate) explains every transient after a move.
+template <std::size_t... I>
+Eigen::MatrixXd move_model_error(std::index_sequence<I...>, const MovingContactOptions& o) {
+  const double w = static_cast<double>(o.window) * static_cast<double>(sizeof...(I));
+  return ((Eigen::MatrixXd(CaseSensors<I>::model_error_R()) * (o.initial_force_variance / CaseSensors<I>::default_Cf_diagonal()(0))) + ...) / w;
+}
+
 // The MovingContactEstimator's noise for one case (docs/demo.md, "Moving contact"): the
-// generator's default with the heading-drift term and, with `model_error`, the generated model
-// error (the truncated modes' lag behind a change of the force, which the rate rows see most, and
-// the gyro bias: docs/codegen.md); C_f x 0.01 on the force directions the IMUs see (`visible`,
-// contact x, y, z) and x 1e-6 on the others (the bar's axial force: a random walk there is state
-// the IMUs cannot correct, and it leaks into the rates).
+// generator's default with the heading-drift term and the model error of a move `model_error`
+// (move_model_error, or zero); C_f x 0.01 on the force directions the IMUs see (`visible`, contact x, y, z)
+// and x 1e-6 on the others (the bar's axial force: a random walk there is state the IMUs cannot
+// correct, and it leaks into the rates).
 template <std::size_t I>
-NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(bool model_error, const Eigen::MatrixXd& visible) {
+NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(const Eigen::MatrixXd& model_error, const Eigen::MatrixXd& visible) {
   using M = CaseModel<I>;
   using S = CaseSensors<I>;
   auto n = with_heading_drift<bar::info, M, S>(default_noise<M, S>(), kHeadingDriftRad);
-  if (model_error) n = with_model_error<M, S>(n);
   const Eigen::MatrixXd Pv = M::force_basis().transpose() * visible * visible.transpose() * M::force_basis();
   const Eigen::MatrixXd T = 0.1 * Pv + 1e-3 * (Eigen::MatrixXd::Identity(M::q, M::q) - Pv);
   const Mat<M::q, M::q> Cf = T * n.Cf() * T;
-  auto out = NoiseFor<M, S>::make(n.R(), n.Qz(), Cf);
+  auto out = NoiseFor<M, S>::make(n.R() + model_error, n.Qz(), Cf);
   if (!out.valid()) throw codegen::Error(std::string("moving-contact noise of case ") + M::name + " is not valid");
   return out;
 }
@@ -43,12 +56,13 @@ NoiseFor<CaseModel<I>, CaseSensors<I>> detector_noise(bool model_error, const Ei
 using Detector = MovingContactEstimator<bar::cases>;
 
 template <std::size_t... I>
-std::unique_ptr<Detector> make_detector(std::index_sequence<I...>, const MovingContactOptions& o, bool model_error,
+std::unique_ptr<Detector> make_detector(std::index_sequence<I...> seq, const MovingContactOptions& o, bool model_error,
                                         const Eigen::MatrixXd& visible) {
-  return std::make_unique<Detector>(Detector::NoiseTuple{detector_noise<I>(model_error, visible)...}, o);
+  const Eigen::MatrixXd e = model_error ? move_model_error(seq, o) : Eigen::MatrixXd::Zero(Detector::ny, Detector::ny);
+  return std::make_unique<Detector>(Detector::NoiseTuple{detector_noise<I>(e, visible)...}, o);
 }
 
-// One setting of the moving-contact estimator: its options and whether R has the model error.
+// One setting of the moving-contact estimator: its options and whether R has the model error of a move.
 struct DetectorSetting {
   std::string label;
   MovingContactOptions options;
@@ -135,12 +149,17 @@ StudyResult bar_moving_contact_study(const RobotRun& run, const Settings& s, con
   base.initial_case = static_cast<std::size_t>(schedule.front());
   base.challenger_force_sigma = 0.3 * force_mean;
   base.initial_force_variance = force_mean * force_mean;
+  // No margin: with the model error of a move in R, the margin rule (the best case must lead
+  // every other by `margin` before the switch) holds the switch until max_wait while a neighbour
+  // is close and then takes the neighbour (committed record: seg9 -> seg5 read as seg6, 0.82 with
+  // margin 20 against 0.99 without; chosen on the committed seeds and seed 1, docs/demo.md).
+  base.margin = 0.0;
   std::vector<DetectorSetting> settings{{"reported", base, true}};
   settings.push_back({"no model-error term", base, false});
   {
     MovingContactOptions o = base;
-    o.margin = 0.0;
-    settings.push_back({"no margin", o, true});
+    o.margin = MovingContactOptions{}.margin;
+    settings.push_back({"margin " + fmt(o.margin), o, true});
   }
   {
     MovingContactOptions o = base;

@@ -14,11 +14,12 @@ namespace {
 namespace fs = std::filesystem;
 
 // Bounds for the quick run (2 s bar, 1 s PneuNet records), 2-4x the values measured on this
-// machine (docs/demo.md, "What the test checks"): bar shape 0.022, force 0.095; moving contact
-// identification 0.99 (per dwell 1.0 and 0.98), force 0.071; PneuNet shape 0.015, tip force
-// 0.072. A filter without its measurement update leaves the force at zero (error 1); an
-// estimator that never leaves its initial case scores 0.5, with 0 on the second dwell; the
-// static bank (the comparison) identifies 0.66 of the quick record.
+// machine (docs/demo.md, "What the test checks"): bar shape 0.032, force 0.101; moving contact
+// identification 1.0 (per dwell 1.0 and 1.0), force 0.063; PneuNet shape 0.016, tip force
+// 0.089; on the second seed bar 0.027 / 0.051, moving contact 0.965 (1.0, 0.93), force 0.045.
+// A filter without its measurement update leaves the force at zero (error 1); an estimator that
+// never leaves its initial case scores 0.5, with 0 on the second dwell; the static bank (the
+// comparison) identifies 0.64 of the quick record.
 constexpr double kBarShapeBound = 0.08;
 constexpr double kBarForceBound = 0.25;
 constexpr double kMovingAccuracyBound = 0.9;
