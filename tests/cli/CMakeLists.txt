@@ -31,7 +31,7 @@ endif()
 
 if(TARGET proprio-demo)
   # `proprio-demo --quick` (issue 6, docs/demo.md): the generated estimators against the ground truth.
-  # Two runs of the program (ctest fixtures): the committed seeds, and the bar's studies on a
+  # Two runs of the program (the setup tests of one ctest fixture): the committed seeds, and the bar's studies on a
   # second seed (the PneuNet study is seed-independent in what it checks and the slower to set up);
   # then the checks on what they wrote.
   find_package(nlohmann_json 3 REQUIRED)
@@ -40,10 +40,10 @@ if(TARGET proprio-demo)
   add_test(NAME demo.quick_run COMMAND proprio-demo --quick --out ${demo_dir})
   set_tests_properties(demo.quick_run PROPERTIES LABELS demo TIMEOUT 600 FIXTURES_SETUP demo_quick)
   add_test(NAME demo.quick_run_second_seed COMMAND proprio-demo --quick --seed 1 --robot bar --out ${demo_seed_dir})
-  set_tests_properties(demo.quick_run_second_seed PROPERTIES LABELS demo TIMEOUT 600 FIXTURES_SETUP demo_quick_seed)
+  set_tests_properties(demo.quick_run_second_seed PROPERTIES LABELS demo TIMEOUT 600 FIXTURES_SETUP demo_quick)
   add_executable(demo_test demo_test.cpp)
   target_link_libraries(demo_test PRIVATE GTest::gtest GTest::gtest_main proprio_warnings nlohmann_json::nlohmann_json)
   target_compile_definitions(demo_test PRIVATE PROPRIO_DEMO_DIR="${demo_dir}" PROPRIO_DEMO_SEED_DIR="${demo_seed_dir}")
   add_dependencies(demo_test proprio-demo)
-  gtest_discover_tests(demo_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demo FIXTURES_REQUIRED "demo_quick;demo_quick_seed")
+  gtest_discover_tests(demo_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS demo FIXTURES_REQUIRED demo_quick)
 endif()
