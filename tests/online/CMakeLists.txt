@@ -11,9 +11,11 @@ foreach(src IN LISTS PROPRIO_ONLINE_TESTS)
   get_filename_component(name ${src} NAME_WE)
   proprio_add_gtest(online_${name} ${src} LIBS proprio::proprio proprio_test_models LABELS online)
 endforeach()
-# The allocation test also runs Eigen's own guard: any heap allocation inside Eigen while
-# set_is_malloc_allowed(false) is in force aborts the test.
+# The allocation tests (alloc_guard.hpp) also run Eigen's own guard: any heap allocation inside
+# Eigen while set_is_malloc_allowed(false) is in force aborts the test. Two programs, not one: GCC's
+# time per translation unit grows faster than the estimators it instantiates.
 target_compile_definitions(online_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_definitions(online_alloc_banks_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 
 # Every public header compiles alone in its own translation unit, -Wall -Wextra -Wpedantic
 # -Werror, under GCC (as C++17) and Clang (as C++20, which also takes the concepts branch);
