@@ -260,21 +260,35 @@ TEST(Identify, ARestRecordRegistersARecordThatStartsDeformed) {
   EXPECT_EQ(error_message([&] { identify(start.robot, start.model, rec, o); }), "the rest record: no frames, so no rest frame");
 }
 
-TEST(Identify, ParameterTheRecordCannotInformIsHeldAtItsPrior) {
-  // Without gravity a static record says nothing of rho: not estimated, the prior. With markers
-  // this noisy, each parameter is either within the identifiable fraction or held at its prior.
+namespace {
+/// Without gravity: the truth's static record (0.5 mm noise) and the model of a prior 30-60 %
+/// wrong with nu 0.3 (truth 0.45), for the static stage.
+struct WeightlessStaticCase {
+  IdentificationRecord rec;
+  Material prior;
+  Robot start;
+};
+WeightlessStaticCase weightless_static_case() {
   Robot truth = robot_model();
   truth.robot.gravity.reset();
   truth.model.body_load.resize(0);
-  const IdentificationRecord rec = static_record(truth, 5e-4);
-  Material prior = wrong_prior(truth.robot.material);
-  prior.poisson_ratio = 0.3;
-  Robot start = robot_model(&prior);
-  start.robot.gravity.reset();
-  start.model.body_load.resize(0);
+  WeightlessStaticCase c{static_record(truth, 5e-4), wrong_prior(truth.robot.material), {}};
+  c.prior.poisson_ratio = 0.3;
+  c.start = robot_model(&c.prior);
+  c.start.robot.gravity.reset();
+  c.start.model.body_load.resize(0);
+  return c;
+}
+}  // namespace
+
+TEST(Identify, ParameterTheRecordCannotInformIsHeldAtItsPrior) {
+  // Without gravity a static record says nothing of rho: not estimated, the prior. With markers
+  // this noisy, each parameter is either within the identifiable fraction or held at its prior.
+  const WeightlessStaticCase c = weightless_static_case();
+  const Material& prior = c.prior;
   IdentifyOptions o;
   o.stage = IdentifyStage::static_only;
-  const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  const IdentificationResult r = identify(c.start.robot, c.start.model, c.rec, o);
   EXPECT_FALSE(r.parameters[2].identifiable);
   EXPECT_EQ(r.parameters[2].value, prior.density);
   EXPECT_TRUE(std::isnan(r.parameters[2].relative_std));
@@ -293,20 +307,12 @@ TEST(Identify, ParameterTheRecordCannotInformIsHeldAtItsPrior) {
 TEST(Identify, AHeldPoissonRatioWidensTheOthersIntervalsToItsRange) {
   // nu held at a wrong prior (0.3, truth 0.45; a strict identifiable fraction holds it) biases E:
   // E's interval allows for nu anywhere in the robot file's range, so it still covers the truth.
-  Robot truth = robot_model();
-  truth.robot.gravity.reset();
-  truth.model.body_load.resize(0);
-  const IdentificationRecord rec = static_record(truth, 5e-4);
-  Material prior = wrong_prior(truth.robot.material);
-  prior.poisson_ratio = 0.3;
-  Robot start = robot_model(&prior);
-  start.robot.gravity.reset();
-  start.model.body_load.resize(0);
+  const WeightlessStaticCase c = weightless_static_case();
   IdentifyOptions o;
   o.stage = IdentifyStage::static_only;
   o.identifiable_fraction = 0.05;
   o.marker_noise = 5e-4;
-  const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  const IdentificationResult r = identify(c.start.robot, c.start.model, c.rec, o);
   ASSERT_FALSE(r.parameters[1].identifiable) << r.parameters[1].relative_std << " " << r.parameters[0].relative_std;
   const IdentifiedParameter& E = r.parameters[0];
   ASSERT_TRUE(E.identifiable) << E.relative_std << " nu " << r.parameters[1].relative_std;
