@@ -179,7 +179,6 @@ class Modal final : public MarkerModel {
   /// differences in nu (steps of 1e-5 nu) then stay in one subspace, where the model is smooth.
   static constexpr double kRecentre = 0.02;
 
-
   const Subspace& subspace_near(double nu) {
     if (subspace_ && std::abs(nu - subspace_->nu) <= kRecentre) return *subspace_;
     const SparseMatrix K1 = basis_.K(1.0, nu);
