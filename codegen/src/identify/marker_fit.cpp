@@ -149,10 +149,7 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observations, int markers,
                       const Theta& theta0, const RigidTransform& pose0, const FitSettings& settings) {
   if (observations.empty()) throw Error("identify: no marker observation to fit");
-  std::array<bool, kParameters> differentiated = settings.free;
-  for (int i = 0; i < kParameters; ++i)
-    differentiated[static_cast<std::size_t>(i)] = settings.free[static_cast<std::size_t>(i)] || settings.held_std[static_cast<std::size_t>(i)] > 0.0;
-  SharedPrediction shared(model, differentiated);
+  SharedPrediction shared(model, settings.free);
   Theta theta = theta0;
   double angle_axis[3], translation[3] = {pose0.translation.x(), pose0.translation.y(), pose0.translation.z()};
   const Eigen::Matrix3d R0 = pose0.rotation;  // column-major, as ceres::RotationMatrixToAngleAxis reads it
@@ -203,8 +200,14 @@ FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observ
   out.pose.translation = Eigen::Vector3d(translation[0], translation[1], translation[2]);
 
   // The robust-weighted Fisher information of (theta, pose tangent), whitened by sigma: J^T W J.
-  const Eigen::MatrixXd& D = shared.values(theta.data());
-  const auto& dD = shared.jacobian(theta.data());
+  // The held parameters with a held_std need their columns too, at the solution only.
+  std::array<bool, kParameters> differentiated = settings.free;
+  for (int i = 0; i < kParameters; ++i)
+    differentiated[static_cast<std::size_t>(i)] = settings.free[static_cast<std::size_t>(i)] || settings.held_std[static_cast<std::size_t>(i)] > 0.0;
+  SharedPrediction at_solution(model, differentiated);
+  SharedPrediction& prediction = differentiated == settings.free ? shared : at_solution;
+  const Eigen::MatrixXd& D = prediction.values(theta.data());
+  const auto& dD = prediction.jacobian(theta.data());
   constexpr int np = kParameters + 6;
   Eigen::Matrix<double, np, np> F = Eigen::Matrix<double, np, np>::Zero();
   std::vector<double> weight_sum(static_cast<std::size_t>(markers), 0.0), count(static_cast<std::size_t>(markers), 0.0);
