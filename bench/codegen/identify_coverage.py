@@ -74,7 +74,7 @@ def main():
     open(prior_file, "w").write(with_material(base, PRIOR) + GRAVITY)
     # True modal damping: zeta_i = alpha / (2 omega_i) + beta omega_i / 2 at the true model's modes.
     modes = json.loads(run([a.proprio, "modes", truth_file, "--count", "4", "--json"]))
-    freqs = [f for f in modes["frequencies_hz"]]
+    freqs = modes["frequencies_hz"]
     zeta = [truth["rayleigh_mass"] / (4 * math.pi * f) + truth["rayleigh_stiffness"] * math.pi * f for f in freqs]
     # The modes come in equal pairs (a round bar): the first two distinct ones.
     distinct = [0] + [i for i in range(1, len(freqs)) if abs(freqs[i] - freqs[i - 1]) > 1e-3 * freqs[i]]
