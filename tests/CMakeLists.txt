@@ -4,19 +4,29 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# proprio_add_gtest(NAME src... [LIBS libs...] [LABELS labels...])
+# proprio_add_gtest(NAME src... [LIBS libs...] [LABELS labels...] [SHARED_FIXTURE])
+# SHARED_FIXTURE: the program's tests share a fixture built once per process (a generated robot,
+# seconds to build), so the program runs as one test instead of one process per test case, each
+# building the fixture again; gtest's output names a failing case.
 function(proprio_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SHARED_FIXTURE" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main proprio_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The online headers' own standard, not the compiler's default (Clang 14's is C++14).
+  target_compile_features(${name} PRIVATE cxx_std_17)
   # A test program's own code is checked, not timed (speed is measured in bench/ at full
   # optimisation): -O1 instantiates the estimators it builds at a fraction of -O3's compile
   # time. The libraries it tests (proprio_codegen, a generated estimators library) keep theirs.
   target_compile_options(${name} PRIVATE -O1)
   # A test suite whose name ends in "Long" (TEST(SoakLong, ...)) is labelled "long", outside the
   # default run (ctest -LE long); the program's other tests carry LABELS.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Long.*" PROPERTIES LABELS "${ARG_LABELS}")
+  if(ARG_SHARED_FIXTURE)
+    add_test(NAME ${name} COMMAND ${name} --gtest_filter=-*Long.* --gtest_brief=1)
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Long.*" PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "*Long.*" PROPERTIES LABELS long)
 endfunction()
 
@@ -61,7 +71,10 @@ function(proprio_test_pch out_var)
   set(${out_var} ${pch} ${use} PARENT_SCOPE)
 endfunction()
 
-# The compilers of the compile-only tests (online/, generated/) and their precompiled Eigen.
+# The compilers of the compile-only tests (online/, generated/) and their precompiled Eigen. GCC,
+# the compiler a Debian user's project gets by default, also checks the compile-fail diagnostics
+# and the installed package (compile_fail/, install/) whatever compiler builds this tree
+# (./bootstrap takes Clang, docs/performance.md "Build and compile time").
 get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 find_program(PROPRIO_GXX NAMES g++ g++-12)
 find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)

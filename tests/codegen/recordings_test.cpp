@@ -224,7 +224,7 @@ TEST(Markers, BadFilesNameTheLineAndColumn) {
       {kTrcHead + values + names + "1\t0.02\t1\n2\t0.01\t1\n",
        "run.trc: line 7, column 2 (`Time`): time 0.01 s is not after 0.02 s on line 6 (times must increase strictly)"},
   };
-  for (const auto& [text, message] : cases) EXPECT_EQ(error_message([&] { trc(text); }), message);
+  for (const auto& c : cases) EXPECT_EQ(error_message([&] { trc(c.first); }), c.second);
   EXPECT_EQ(error_message([] { markers_from_table(table("t,a.x,a.y\n0,1,2\n")); }), "log.csv: no column `a.z` (marker `a`)");
   EXPECT_EQ(error_message([] { markers_from_table(table("t,a.x,a.y,a.z,a.w\n")); }),
             "log.csv: line 1, column 5: `a.w` is not a marker column: expected t or <marker>.x, .y, .z");

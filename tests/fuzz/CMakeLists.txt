@@ -7,7 +7,7 @@
 # committed seed corpus in corpus/) carry the labels fuzz and long: outside ./bootstrap test.
 set(fuzz_targets robot_file stl matrix_market recordings)
 if(NOT PROPRIO_BUILD_FUZZ)
-  # The default tree (gcc, no libFuzzer): the committed seeds replayed through each target's entry
+  # The default tree (no libFuzzer): the committed seeds replayed through each target's entry
   # point, linked against the library (fuzz_corpus.*, seconds; docs/fuzzing.md, "In CI").
   if(TARGET proprio_codegen)
     add_executable(fuzz_corpus_replay corpus_replay.cpp)

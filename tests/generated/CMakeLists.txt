@@ -30,7 +30,7 @@ proprio_add_gtest(generated_replay_test replay_test.cpp LIBS proprio_calibration
 target_compile_definitions(generated_replay_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_include_directories(generated_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/codegen)  # support/
 
-proprio_add_gtest(generated_model_test model_test.cpp LIBS proprio_codegen proprio_generated_tiny LABELS generated)
+proprio_add_gtest(generated_model_test model_test.cpp LIBS proprio_codegen proprio_generated_tiny LABELS generated SHARED_FIXTURE)
 target_compile_definitions(generated_model_test PRIVATE PROPRIO_GENERATED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # The committed bar and PneuNet headers (generated/): tested when present.
 if(EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/bar/bar.hpp AND EXISTS ${PROJECT_SOURCE_DIR}/generated/proprio/robots/pneunet/pneunet.hpp)
@@ -44,15 +44,18 @@ set(tiny_headers tiny.hpp info.hpp cases.hpp mid.hpp tip.hpp full/mesh.hpp full/
 # One test per header (tests/online/compile_header.cmake: its own translation unit, included
 # twice, -Wall -Wextra -Wpedantic -Werror, syntax only), so that ctest runs them in parallel.
 # The first include directory is the header's own (its warnings fire), the others are system.
-# GCC's precompiled Eigen (tests/CMakeLists.txt) when GCC is the build's compiler.
+# Compiled by GCC, a Debian user's default compiler, with its precompiled Eigen
+# (tests/CMakeLists.txt), whatever compiler builds the tree; by the build's compiler without GCC.
+set(header_cxx ${CMAKE_CXX_COMPILER})
 set(pch "")
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")  # another GCC than PROPRIO_GXX reads pch.hpp itself
+if(PROPRIO_GXX)
+  set(header_cxx ${PROPRIO_GXX})
   string(REPLACE ";" "$<SEMICOLON>" pch "${PROPRIO_EIGEN_PCH_GXX_17}")
 endif()
 function(proprio_generated_header_test header own)
   string(MAKE_C_IDENTIFIER ${header} id)
   add_test(NAME generated.header_alone.${id}
-           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSTD=17 -DHEADER=${header}
+           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${header_cxx} -DSTD=17 -DHEADER=${header}
                    "-DINCLUDES=${own}$<SEMICOLON>${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}"
                    -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/alone "-DPCH=${pch}"
                    -P ${PROJECT_SOURCE_DIR}/tests/online/compile_header.cmake)

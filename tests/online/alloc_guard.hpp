@@ -96,8 +96,9 @@ void exercise(Est& est, const Y& y, const Y& y_bad, const Y& y_nan, const P& p, 
 inline void expect_counters_work() {
   const long n = allocations_in([] {
     Eigen::internal::set_is_malloc_allowed(true);
-    volatile int* p = new int(3);
-    delete p;
+    // a call of the replaceable operator, which unlike a new-expression may not be elided
+    void* volatile p = ::operator new(sizeof(int));
+    ::operator delete(p);
   });
   EXPECT_EQ(n, 1);
 }
