@@ -1,5 +1,6 @@
 // The banks' steps and switches allocate nothing (alloc_guard.hpp): SwitchingEstimator,
-// MovingContactEstimator and the IMU plate tracker. The strategies: alloc_test.cpp.
+// MovingContactEstimator (fixed and run-time sizes) and the IMU plate tracker. The strategies:
+// alloc_test.cpp.
 #include "alloc_guard.hpp"
 #include "models/chain.hpp"
 #include "models/synthetic.hpp"  // random_matrix()
@@ -58,6 +59,36 @@ TEST(AllocationInBanks, MovingContactStepsSpawnsAndSwitches) {
   EXPECT_EQ(k, 0);
   EXPECT_EQ(eigen_assert_failures.load(), 0);
   EXPECT_GE(est->switches(), 2u);
+}
+
+TEST(AllocationInBanks, DynamicMovingContactStepsSpawnsAndSwitches) {
+  using CN = NoiseFor<Chain0, ChainImus<Chain0>>;
+  const CN n = diagonal_noise<CN>(1e-6, 1e-14, 1e-8);
+  const DynamicNoise dn = DynamicNoise::make(n.R(), n.Qz(), n.Cf());
+  MovingContactOptions o;
+  o.challenger_force_sigma = 0.1;
+  o.initial_force_variance = 0.25;
+  DynamicMovingContactEstimator<> est({{to_dynamic(model_data<Chain0>()), to_dynamic(sensor_data<ChainImus<Chain0>>()), dn, {}},
+                                       {to_dynamic(model_data<Chain1>()), to_dynamic(sensor_data<ChainImus<Chain1>>()), dn, {}},
+                                       {to_dynamic(model_data<Chain2>()), to_dynamic(sensor_data<ChainImus<Chain2>>()), dn, {}}},
+                                      o);  // construction may allocate
+  ASSERT_EQ(est.status(), Status::ok);
+  ChainReducedSuperposition truth;
+  std::vector<Eigen::VectorXd> ys;
+  for (int k = 0; k < 1500; ++k) ys.emplace_back(truth.step(k < 500 ? 0 : k < 1000 ? 2 : 1, Eigen::Vector3d(0.3, 0.1, -0.25)));
+  Eigen::VectorXd nan = ys[0], xi = Eigen::VectorXd::Zero(9);
+  nan(3) = std::nan("");
+  const long k = allocations_in([&] {
+    for (std::size_t i = 0; i < ys.size(); ++i) {
+      est.step(ys[i]);
+      if (i % 100 == 7) est.step(nan);
+      if (i % 100 == 9) est.step(ys[i], ImuMask::only_missing(0));
+      est.case_shape(i % 3, xi);
+    }
+  });
+  EXPECT_EQ(k, 0);
+  EXPECT_EQ(eigen_assert_failures.load(), 0);
+  EXPECT_GE(est.switches(), 2u);
 }
 
 TEST(AllocationInBanks, ImuTracker) {

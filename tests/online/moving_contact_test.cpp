@@ -155,3 +155,63 @@ TEST(MovingContact, NanIsRejectedAndMaskedIsPredictOnly) {
   EXPECT_EQ(a->step(Vec<24>::Zero(), ImuMask::only_missing(1)), Status::predict_only);
   EXPECT_TRUE(a->force().allFinite());
 }
+
+namespace {
+
+std::vector<DynamicContactCase> dynamic_chain_cases(const CN& n) {
+  const DynamicNoise dn = DynamicNoise::make(n.R(), n.Qz(), n.Cf());
+  return {{to_dynamic(model_data<Chain0>()), to_dynamic(sensor_data<ChainImus<Chain0>>()), dn, {}},
+          {to_dynamic(model_data<Chain1>()), to_dynamic(sensor_data<ChainImus<Chain1>>()), dn, {}},
+          {to_dynamic(model_data<Chain2>()), to_dynamic(sensor_data<ChainImus<Chain2>>()), dn, {}}};
+}
+
+}  // namespace
+
+// The run-time-sized form is the same detector (MovingContactCore): on moves over all three cases
+// it switches at the same samples and gives the same force, leads and shape.
+TEST(MovingContact, RunTimeSizedFormRunsAsTheFixedSizeOne) {
+  auto fixed = std::make_unique<Moving>(noises(1.0), options(0));
+  DynamicMovingContactEstimator<> dynamic(dynamic_chain_cases(noise(1.0)), options(0));
+  ASSERT_EQ(dynamic.status(), Status::ok);
+  ASSERT_EQ(dynamic.case_count(), 3u);
+  ChainReducedSuperposition truth;
+  std::mt19937 gen(4);
+  Eigen::VectorXd xi;
+  for (int k = 0; k < 1800; ++k) {
+    const Vec<24> y = noisy(truth.step(k < 600 ? 0 : k < 1200 ? 2 : 1, press(k)), gen);
+    const ImuMask mask = k % 97 == 5 ? ImuMask::only_missing(1) : ImuMask{};
+    ASSERT_EQ(dynamic.step(y, mask), fixed->step(y, mask)) << k;
+    ASSERT_EQ(dynamic.active_case(), fixed->active_case()) << k;
+    ASSERT_LE((dynamic.force() - fixed->force()).norm(), 1e-9 * (1.0 + fixed->force().norm())) << k;
+    ASSERT_LE((dynamic.node_displacements() - fixed->node_displacements()).norm(), 1e-9 * (1e-3 + fixed->node_displacements().norm())) << k;
+    for (std::size_t b = 0; b < 3; ++b)
+      if (std::isfinite(fixed->leads()[b])) ASSERT_NEAR(dynamic.leads()[b], fixed->leads()[b], 1e-6 * (1.0 + std::abs(fixed->leads()[b]))) << k;
+  }
+  EXPECT_GE(fixed->switches(), 2u);
+  EXPECT_EQ(dynamic.switches(), fixed->switches());
+  // the shape is the sum of the cases' shares
+  Eigen::VectorXd shape = Eigen::VectorXd::Zero(3 * Moving::outputs);
+  dynamic.case_shape(0, xi), shape += Chain0::U1_out() * xi;
+  dynamic.case_shape(1, xi), shape += Chain1::U1_out() * xi;
+  dynamic.case_shape(2, xi), shape += Chain2::U1_out() * xi;
+  EXPECT_LE((shape - dynamic.node_displacements()).norm(), 1e-12 * (1e-3 + shape.norm()));
+}
+
+// What the fixed form's static_asserts refuse, the run-time form refuses by its status.
+TEST(MovingContact, RunTimeSizedFormRefusesBadCases) {
+  std::vector<DynamicContactCase> cases = dynamic_chain_cases(noise(1.0));
+  EXPECT_EQ(DynamicMovingContactEstimator<>({cases[0]}, options(0)).status(), Status::invalid_argument);  // one case
+  std::vector<DynamicContactCase> wrong = cases;
+  wrong[1].sensors.HU1 = Eigen::MatrixXd::Zero(12, 3);  // r = 9 in the model
+  EXPECT_EQ(DynamicMovingContactEstimator<>(wrong, options(0)).status(), Status::size_mismatch);
+  wrong = cases;
+  wrong[2].force_basis = Eigen::MatrixXd::Identity(2, 3);
+  EXPECT_EQ(DynamicMovingContactEstimator<>(wrong, options(0)).status(), Status::size_mismatch);
+  wrong = cases;
+  wrong[0].noise = DynamicNoise::make(-Eigen::MatrixXd::Identity(24, 24), Eigen::MatrixXd::Identity(18, 18), Eigen::MatrixXd::Identity(3, 3));
+  EXPECT_EQ(DynamicMovingContactEstimator<>(wrong, options(0)).status(), Status::invalid_noise);
+  DynamicMovingContactEstimator<> ok(cases, options(0));
+  ASSERT_EQ(ok.status(), Status::ok);
+  EXPECT_EQ(ok.step(Eigen::VectorXd::Zero(23)), Status::size_mismatch);
+  EXPECT_EQ(ok.step(Eigen::VectorXd::Zero(24)), Status::ok);
+}
