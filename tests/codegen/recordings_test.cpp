@@ -246,7 +246,29 @@ TEST(ForceLog, RoundTripAndBadLogs) {
   EXPECT_EQ(back.force.col(0), log.force.col(0));
   EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy\n")); }), "log.csv: no column `fz` (the force's z component, N)");
   EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz,mz\n")); }),
-            "log.csv: line 1, column 5: `mz` is not a column of a force log: expected t, fx, fy, fz");
+            "log.csv: line 1, column 5: `mz` is not a column of a force log: expected t, fx, fy, fz and optionally case");
+  // the case each sample presses: written and read back, an empty cell unnamed, -1 none
+  log.contact_case = {1, ForceLog::unnamed_case, ForceLog::no_case};
+  write_force_log(file, log);
+  EXPECT_EQ(read_force_log(file).contact_case, log.contact_case);
+  std::filesystem::remove(file);
+  EXPECT_TRUE(force_log_from_table(table("t,fx,fy,fz\n0,1,2,3\n")).contact_case.empty());
+  EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz,case\n0,1,2,3,0.5\n")); }),
+            "log.csv: line 2, column 5 (`case`): 0.5 is not a contact case (a case's index in the robot file, or -1 for none)");
+  EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz,case\n0,1,2,3,-2\n")); }),
+            "log.csv: line 2, column 5 (`case`): -2 is not a contact case (a case's index in the robot file, or -1 for none)");
   EXPECT_EQ(error_message([] { force_log_from_table(table("t,fx,fy,fz\n1,0,0,0\n1,0,0,0\n")); }),
             "log.csv: line 3, column 1 (`t`): time 1 s is not after 1 s on line 2 (times must increase strictly)");
+}
+
+// A recorded input's missing samples: linear in time between the samples seen, held at the ends.
+TEST(FillMissingSamples, LinearBetweenTheSamplesSeenHeldAtTheEnds) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Eigen::RowVectorXd v(6);
+  v << nan, 1.0, nan, nan, 4.0, nan;
+  fill_missing_samples({0.0, 1.0, 2.0, 3.0, 4.0, 5.0}, v, "p");
+  EXPECT_EQ(v, (Eigen::RowVectorXd(6) << 1.0, 1.0, 2.0, 3.0, 4.0, 4.0).finished());
+  Eigen::RowVectorXd none = Eigen::RowVectorXd::Constant(2, nan);
+  EXPECT_EQ(error_message([&] { fill_missing_samples({0.0, 1.0}, none, "the column 'c.p'"); }),
+            "the column 'c.p' has no sample: every cell is empty or NaN");
 }

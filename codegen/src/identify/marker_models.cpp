@@ -15,28 +15,6 @@
 namespace proprio::codegen::identify_detail {
 namespace {
 
-/// Missing samples (NaN) of one channel, linear between the nearest seen ones (held at the ends).
-/// Throws RecordingError when the channel has no sample at all.
-void fill_missing(const std::vector<double>& t, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> v,
-                  const std::string& what) {
-  const Eigen::Index n = v.size();
-  Eigen::Index prev = -1;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    if (std::isnan(v[k])) continue;
-    if (prev < 0)
-      for (Eigen::Index j = 0; j < k; ++j) v[j] = v[k];
-    else
-      for (Eigen::Index j = prev + 1; j < k; ++j) {
-        const double w = (t[static_cast<std::size_t>(j)] - t[static_cast<std::size_t>(prev)]) /
-                         (t[static_cast<std::size_t>(k)] - t[static_cast<std::size_t>(prev)]);
-        v[j] = (1.0 - w) * v[prev] + w * v[k];
-      }
-    prev = k;
-  }
-  if (prev < 0) throw RecordingError(what + " has no sample: every cell is empty or NaN");
-  for (Eigen::Index j = prev + 1; j < n; ++j) v[j] = v[prev];
-}
-
 /// Linear interpolation weights of time t in the uniform samples t0 + k dt (k = 0..n-1).
 std::pair<Eigen::Index, double> locate(double t, double t0, double dt, Eigen::Index n) {
   const double s = std::clamp((t - t0) / dt, 0.0, static_cast<double>(n - 1));
@@ -283,7 +261,7 @@ InputSamples input_samples(const IdentificationRecord& record, int chambers) {
   s.u.setZero(3 + chambers, static_cast<Eigen::Index>(n));
   for (int c = 0; c < chambers; ++c) {
     s.u.row(3 + c) = log.pressure.row(c);
-    fill_missing(log.t, s.u.row(3 + c), "the inputs log's column '" + log.chambers[static_cast<std::size_t>(c)] + ".p'");
+    fill_missing_samples(log.t, s.u.row(3 + c), "the inputs log's column '" + log.chambers[static_cast<std::size_t>(c)] + ".p'");
   }
   if (record.force) {
     const ForceLog& f = *record.force;
@@ -295,7 +273,7 @@ InputSamples input_samples(const IdentificationRecord& record, int chambers) {
                            std::to_string(log.t.back()) + " s)");
     Eigen::Matrix3Xd force = f.force;
     for (int c = 0; c < 3; ++c)
-      fill_missing(f.t, force.row(c), std::string("the force log's column 'f") + "xyz"[c] + "'");
+      fill_missing_samples(f.t, force.row(c), std::string("the force log's column 'f") + "xyz"[c] + "'");
     std::size_t j = 0;
     for (std::size_t k = 0; k < n; ++k) {
       const double t = log.t[k];

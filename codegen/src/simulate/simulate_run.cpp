@@ -512,6 +512,7 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
     ForceLog force;
     for (long k = 0; k <= series.steps(); ++k) force.t.push_back(series.time(k));
     force.force = series.force;
+    force.contact_case = series.contact;  // the case each sample's force presses (-1: none)
     write_force_log(request.force_log, force);
     summary.files.push_back(request.force_log);
   }

@@ -140,20 +140,34 @@ MarkerRecord markers_from_table(const CsvTable& table);
 void write_markers(const std::filesystem::path& file, const MarkerRecord& record);
 
 /// A force sensor's log (docs/recordings.md): t (s, strictly increasing), fx, fy, fz (N, in the
-/// robot's frame); NaN marks a missing sample.
+/// robot's frame); NaN marks a missing sample. Optionally the contact case it presses per sample.
 struct ForceLog {
+  static constexpr int no_case = -1;       ///< `case` -1: no contact
+  static constexpr int unnamed_case = -2;  ///< `case` missing in that sample
   std::vector<double> t;
   Eigen::Matrix3Xd force;
+  /// Per sample, the contact case pressed: an index into the robot file's contacts, no_case or
+  /// unnamed_case. Empty without a `case` column.
+  std::vector<int> contact_case;
 
   std::size_t samples() const { return t.size(); }
 };
 
-/// The force log of a CSV table with the columns t, fx, fy, fz (any order, no other). Throws
-/// RecordingError as sensor_log_from_table() does.
+/// The force log of a CSV table with the columns t, fx, fy, fz and optionally `case` (any order, no
+/// other; `case` a whole number >= -1 or empty). Throws RecordingError as sensor_log_from_table()
+/// does, and for a `case` cell that is not a whole number >= -1.
 ForceLog force_log_from_table(const CsvTable& table);
 /// force_log_from_table() of read_csv_table(file).
 ForceLog read_force_log(const std::filesystem::path& file);
-/// Write `log` as CSV (t, fx, fy, fz), numbers exact, NaN as an empty cell.
+/// Write `log` as CSV (t, fx, fy, fz, and `case` when log.contact_case is not empty), numbers
+/// exact, NaN (and unnamed_case) as an empty cell.
 void write_force_log(const std::filesystem::path& file, const ForceLog& log);
+
+/// The rule for a missing sample of a recorded input (a chamber's pressure, a force component),
+/// for a record read whole (`identify`, `estimate --log FILE`): linear in time between the nearest
+/// samples seen, the first seen before it and the last seen after it. `t`: the samples' times.
+/// Throws RecordingError naming `what` when no sample of v is seen.
+void fill_missing_samples(const std::vector<double>& t, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> v,
+                          const std::string& what);
 
 }  // namespace proprio::codegen
