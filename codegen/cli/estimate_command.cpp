@@ -1,8 +1,10 @@
-// proprio estimate ROBOT.yaml --log FILE|- [--case NAME | --moving] [--strategy S] [--markers FILE --marker-sites FILE]
+// proprio estimate ROBOT.yaml --log FILE|- [--case NAME [--strategy S] | --moving [--force-scale N]]
+//                  [--model-error] [--pressure-noise PA] [--heading-drift RAD] [--markers FILE --marker-sites FILE]
 //                  [--force-log FILE] [--rest FILE] [--tilt-gain G] [--out DIR] [--vtu-frames N] [--json]
 // Replay (docs/replay.md): a recorded sensor log through the online raw-IMU helper and the
-// run-time-sized estimator of one contact case, built from the same reduction as `proprio
-// generate`'s types (replay.hpp); with markers and a force log, the estimates checked against them.
+// run-time-sized estimator of one contact case, or of the moving contact, built from the same
+// reduction as `proprio generate`'s types (replay.hpp); with markers and a force log, the estimates
+// checked against them.
 #include <fstream>
 #include <iostream>
 
@@ -12,7 +14,7 @@
 namespace proprio::cli {
 
 void add_estimate_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("estimate", "Replay a sensor log through the estimator of one contact case");
+  auto* cmd = app.add_subcommand("estimate", "Replay a sensor log through the estimator of one contact case or the moving contact");
   auto robot_file = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto req = std::make_shared<codegen::ReplayRequest>();
@@ -23,7 +25,17 @@ void add_estimate_command(CLI::App& app) {
   cmd->add_option("--log", req->log, "sensor log (docs/recordings.md); - reads standard input and writes estimates to standard output")
       ->required();
   cmd->add_option("--case", req->contact_case, "contact case to estimate (default: the robot's only case)");
-  cmd->add_flag("--moving", req->moving, "the moving contact between cases (refused: compile-time sizes only, docs/replay.md)");
+  cmd->add_flag("--moving", req->moving, "the moving contact between every contact case (MovingContactEstimator), instead of --case");
+  cmd->add_option("--force-scale", req->force_scale_n,
+                  "--moving: the contact forces' scale (N; default: the generator's force scale, docs/replay.md)")
+      ->check(finite_number(0.0, Bound::exclusive));
+  cmd->add_flag("--model-error", req->noise.model_error, "add the generated model error to R (docs/codegen.md, \"Model error\")");
+  cmd->add_option("--pressure-noise", req->noise.pressure_noise_pa,
+                  "the pressure readings' noise sigma (Pa): Q_z += sigma^2 Ap Ap^T (default 0: none)")
+      ->check(finite_number(0.0, Bound::inclusive));
+  cmd->add_option("--heading-drift", req->noise.heading_drift_rad,
+                  "the IMUs' heading drift sigma (rad) added to R (default 0: none; the demo's bar: 0.05)")
+      ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_option("--strategy", *strategy,
                   "AugmentedKalman or StaticLeastSquares (default: StaticLeastSquares without chambers, AugmentedKalman with)");
   cmd->add_option("--markers", req->markers, "motion-capture markers (TRC or CSV) to check the shape against");
@@ -50,7 +62,7 @@ void add_estimate_command(CLI::App& app) {
     options.progress = [](std::string_view stage, double) { show_progress(std::string(stage)); };
     // the case is checked before the reduction's seconds are spent
     const std::string contact_case = codegen::replay_case(robot, *req);
-    req->contact_case = contact_case;
+    if (!req->moving) req->contact_case = contact_case;
     // no header is written, so the source bytes (hashed into a banner) are not needed
     const codegen::GeneratedRobot g = codegen::generate(robot, model, {}, options);
     show_progress("");
@@ -71,8 +83,10 @@ void add_estimate_command(CLI::App& app) {
       std::cout << codegen::replay_report_json(s) << "\n";
       return;
     }
-    std::cout << s.samples << " samples of case " << s.contact_case << " (" << s.strategy << "), " << s.realtime_factor << "x real time, NIS mean "
-              << s.nis_mean;
+    std::cout << s.samples << " samples of " << (req->moving ? "the moving contact" : "case " + s.contact_case) << " (" << s.strategy
+              << "), " << s.realtime_factor << "x real time, NIS mean " << s.nis_mean;
+    if (s.switches) std::cout << ", " << *s.switches << " moves";
+    if (s.case_accuracy) std::cout << ", case right in " << *s.case_accuracy << " of " << s.case_samples << " force samples";
     if (s.marker_rms_m) std::cout << ", marker RMS " << *s.marker_rms_m << " m";
     if (s.force_rms_error_n) std::cout << ", force RMS error " << *s.force_rms_error_n << " N (" << *s.force_rel_rms_error << ")";
     std::cout << "\nwrote";

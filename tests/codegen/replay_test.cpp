@@ -136,6 +136,42 @@ TEST_F(Replay, SimulateThenEstimateWritesTheEstimatesAndComparesWithMarkersAndFo
   EXPECT_EQ(estimates.str(), read_text(out / "estimates.csv"));
 }
 
+// --moving on the record, which presses `tip` throughout while the detector starts on `mid`
+// (the robot file's first case): it moves to `tip`, and the force log's `case` column (simulate
+// writes it) scores the active case per sample.
+TEST_F(Replay, MovingContactFindsThePressedCaseAndScoresItAgainstTheForceLog) {
+  pc::ReplayRequest r = request("");
+  r.moving = true;
+  r.markers = dir_ / "markers.trc";
+  r.marker_sites = dir_ / "markers.trc.sites";
+  r.force_log = dir_ / "force.csv";
+  const auto out = dir_ / "moving";
+  const pc::ReplaySummary s = pc::replay_to_directory(*generated_, *model_, r, out);
+  EXPECT_EQ(s.contact_case, "moving");
+  EXPECT_EQ(s.strategy, "MovingContactEstimator");
+  const std::vector<std::string> rows = lines_of(read_text(out / "estimates.csv"));
+  ASSERT_EQ(rows.size(), 502u);
+  EXPECT_EQ(rows[0], "t,case,fx,fy,fz,nis,status");
+  EXPECT_EQ(rows[1].substr(0, 6), "0,mid,");
+  EXPECT_EQ(rows.back().substr(rows.back().find(',') + 1, 4), "tip,");
+  ASSERT_TRUE(s.switches && s.case_accuracy);
+  EXPECT_GE(*s.switches, 1u);
+  EXPECT_EQ(s.case_samples, 501u);
+  EXPECT_GT(*s.case_accuracy, 0.5);  // the detector's delay aside, `tip`
+  const auto report = nlohmann::json::parse(read_text(out / "report.json"));
+  for (const char* key : {"switches", "case_accuracy", "case_samples", "marker_rms_m", "force_rel_rms_error"})
+    EXPECT_TRUE(report.contains(key)) << key;
+  // a force log naming a case the robot does not have
+  const auto bad = dir_ / "force_bad_case.csv";
+  pc::ForceLog f = pc::read_force_log(dir_ / "force.csv");
+  f.contact_case[7] = 2;
+  pc::write_force_log(bad, f);
+  r.force_log = bad;
+  EXPECT_EQ(error_message([&] { pc::replay_to_directory(*generated_, *model_, r, dir_ / "y"); }),
+            bad.string() + ": sample 8 names contact case 2; robot `tiny` has 2 (0 to 1)");
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "y"));
+}
+
 TEST_F(Replay, MissingCellsMaskTheirImuAndARestRecordLetsTheLogStartDeformed) {
   // sample 100: IMU a's gyro z missing; sample 200: both IMUs missing
   const auto log = edited_log("masked.csv", [](std::vector<std::string>& l) {
@@ -230,16 +266,38 @@ TEST(ReplayRequest, BadRequestsAreRefusedByNameBeforeAnyWork) {
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("side")); }),
             "--case: `side` is not a contact case of robot `tiny` (mid, tip)");
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("")); }),
-            "robot `tiny` has 2 contact cases: choose one with --case NAME (mid, tip)");
+            "robot `tiny` has 2 contact cases: choose one with --case NAME, or --moving (mid, tip)");
   pc::ReplayRequest moving = request("tip");
   moving.moving = true;
-  EXPECT_NE(error_message([&] { pc::replay_case(robot, moving); }).find("--moving: the moving-contact estimator"), std::string::npos);
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, moving); }), "--moving runs every contact case; it takes no --case");
+  moving.contact_case.clear();
+  EXPECT_EQ(pc::replay_case(robot, moving), "moving");
+  moving.strategy = pc::ReplayStrategy::AugmentedKalman;
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, moving); }), "--moving runs the moving-contact estimator; it takes no --strategy");
+  moving.strategy = pc::ReplayStrategy::automatic;
+  pc::RobotSpec one = robot;
+  one.contacts.resize(1);
+  EXPECT_EQ(error_message([&] { pc::replay_case(one, moving); }),
+            "--moving: robot `tiny` has one contact case; the moving contact is between two or more (replay it with --case)");
   pc::ReplayRequest half = request("tip");
   half.markers = "markers.trc";
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, half); }), "--markers needs --marker-sites FILE");
   EXPECT_EQ(pc::replay_case(robot, request("mid")), "mid");
 }
 
+
+// The pressures a step applies are the previous row's (MATH.md §4), a missing one filled as
+// `identify` fills its inputs (fill_missing_samples()), zero before the first row.
+TEST(ReplayPressures, EachStepAppliesThePreviousRowsFilledPressure) {
+  pc::SensorLog log;
+  log.chambers = {"c"};
+  log.t = {0.0, 0.001, 0.002, 0.003};
+  log.pressure.resize(1, 4);
+  log.pressure << 100.0, std::nan(""), 300.0, std::nan("");
+  EXPECT_EQ(pc::applied_pressures(log), (Eigen::MatrixXd(1, 4) << 0.0, 100.0, 200.0, 300.0).finished());
+  log.pressure.setConstant(std::nan(""));
+  EXPECT_EQ(error_message([&] { pc::applied_pressures(log); }), "the sensor log's column 'c.p' has no sample: every cell is empty or NaN");
+}
 
 // ---- the chain closes (issue 22; docs/replay.md, "The chain closes") ---------------------------
 
