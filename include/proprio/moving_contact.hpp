@@ -38,8 +38,8 @@
 // covariance), of fixed size in MovingContactEstimator, sized at construction in
 // DynamicMovingContactEstimator (the same detector, detail::MovingContactCore, at run-time sizes);
 // construct it once (static storage or the heap at start-up). A step does not allocate, lock or
-// throw. Limits: no pressure chambers (their response would have to be
-// carried across a switch as well; static_assert); a masked IMU makes the step predict-only.
+// throw. Limits: no pressure chambers (their response would have to be carried across a switch as
+// well; static_assert); a masked IMU makes the step predict-only.
 #pragma once
 
 #include <Eigen/Cholesky>

@@ -197,7 +197,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"malformed force", kCoarseBar, "static", "--force tip=1,0 --probe 0.005,0.005,0.1", "--force"}));
 
 // `proprio estimate --log -` (docs/replay.md) on the tiny cantilever of tests/generated: a robot
-// piping its samples gets one line per line, the header for the header.
+// piping its samples gets one line per line, the header for the header, for one case and for the
+// moving contact.
 TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
   const fs::path log = scratch() / "stream.csv";
   std::ofstream(log) << "t,a.ax,a.ay,a.az,a.gx,a.gy,a.gz,b.ax,b.ay,b.az,b.gx,b.gy,b.gz\n"
@@ -213,9 +214,18 @@ TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
   ASSERT_EQ(got.size(), 4u) << r.out;
   EXPECT_EQ(got[0], "t,case,fx,fy,fz,xi0,xi1,xi2,xi3,xi4,xi5,nis,status");
   EXPECT_EQ(got[2].substr(got[2].rfind(',') + 1), "masked");  // IMU b's empty cells
+  // the moving contact over both cases: the active case per line, no xi
   const Result moving = run("estimate " + robot + " --log - --moving < " + log.string());
-  EXPECT_EQ(moving.exit_code, 1);
-  EXPECT_NE(moving.out.find("--moving: the moving-contact estimator"), std::string::npos) << moving.out;
+  ASSERT_EQ(moving.exit_code, 0) << moving.out;
+  std::istringstream moving_lines(moving.out);
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(moving_lines, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 4u) << moving.out;
+  EXPECT_EQ(rows[0], "t,case,fx,fy,fz,nis,status");
+  EXPECT_EQ(rows[1].substr(0, 6), "0,mid,");
+  const Result both = run("estimate " + robot + " --log - --moving --case tip < " + log.string());
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.out.find("--moving runs every contact case; it takes no --case"), std::string::npos) << both.out;
   const Result strategy = run("estimate " + robot + " --log - --case tip --strategy Kalman < " + log.string());
   EXPECT_EQ(strategy.exit_code, 1);
   EXPECT_NE(strategy.out.find("--strategy: `Kalman` is not a replay strategy"), std::string::npos) << strategy.out;
