@@ -208,18 +208,20 @@ TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
   const std::string robot = std::string(PROPRIO_GENERATED_DATA_DIR) + "/tiny.yaml";
   const Result r = run("estimate " + robot + " --log - --case tip < " + log.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  std::istringstream lines(r.out);
-  std::vector<std::string> got;
-  for (std::string l; std::getline(lines, l);) got.push_back(l);
+  const auto lines_of = [](const std::string& text) {
+    std::istringstream in(text);
+    std::vector<std::string> out;
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const std::vector<std::string> got = lines_of(r.out);
   ASSERT_EQ(got.size(), 4u) << r.out;
   EXPECT_EQ(got[0], "t,case,fx,fy,fz,xi0,xi1,xi2,xi3,xi4,xi5,nis,status");
   EXPECT_EQ(got[2].substr(got[2].rfind(',') + 1), "masked");  // IMU b's empty cells
   // the moving contact over both cases: the active case per line, no xi
   const Result moving = run("estimate " + robot + " --log - --moving < " + log.string());
   ASSERT_EQ(moving.exit_code, 0) << moving.out;
-  std::istringstream moving_lines(moving.out);
-  std::vector<std::string> rows;
-  for (std::string l; std::getline(moving_lines, l);) rows.push_back(l);
+  const std::vector<std::string> rows = lines_of(moving.out);
   ASSERT_EQ(rows.size(), 4u) << moving.out;
   EXPECT_EQ(rows[0], "t,case,fx,fy,fz,nis,status");
   EXPECT_EQ(rows[1].substr(0, 6), "0,mid,");
