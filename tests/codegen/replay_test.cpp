@@ -306,7 +306,9 @@ TEST(ReplayPressures, EachStepAppliesThePreviousRowsFilledPressure) {
 // decade below the first mode, -80 dB there), RMS for a static tip deflection of about 5 % of
 // the length, starting from rest. `noisy`: markers as the issue's identification target has them
 // (0.5 mm noise, 5 % missing, a camera 10 degrees and 50 mm off); else exact markers in the
-// model's frame, whose replay error is then the estimator's alone.
+// model's frame, whose replay error is then the estimator's alone. Beside the log, `rest.csv`: the
+// IMUs' noise-free readings at rest (the synthesized mounting is the body frame, gravity world -z),
+// what a long record at rest averages to, for the replay's `--rest`.
 pc::SimulateSummary bar_record(const pc::RobotSpec& robot, const pc::FemModel& model, std::uint64_t seed, double duration,
                                bool noisy, const std::filesystem::path& dir) {
   pc::SimulateRequest r;
@@ -324,7 +326,15 @@ pc::SimulateSummary bar_record(const pc::RobotSpec& robot, const pc::FemModel& m
   r.marker_noise = noisy ? 0.5e-3 : 0.0;
   r.marker_missing = noisy ? 0.05 : 0.0;
   if (noisy) r.camera_to_model = pc::random_camera(10.0, 0.05, seed + 3);
-  return pc::simulate_to_directory(robot, model, r, dir / "truth");
+  const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, r, dir / "truth");
+  pc::SensorLog rest;
+  for (const pc::ImuSpec& imu : robot.sensors.imus) rest.imus.push_back(imu.name);
+  rest.t = {0.0};
+  rest.accel = Eigen::Vector3d(0, 0, 9.80665).replicate(static_cast<Eigen::Index>(rest.imus.size()), 1);
+  rest.gyro = Eigen::VectorXd::Zero(rest.accel.rows());
+  rest.pressure.resize(0, 1);
+  pc::write_sensor_log(dir / "rest.csv", rest);
+  return summary;
 }
 
 struct ChainErrors {
@@ -333,7 +343,7 @@ struct ChainErrors {
 };
 
 // `robot_file` generated as `proprio estimate` does it (its reduction block; `max_order`, when
-// given, caps r instead), and records replayed on seg7.
+// given, caps r instead), and records replayed on seg7 from their rest record (bar_record()).
 class ChainReplay {
  public:
   explicit ChainReplay(const std::filesystem::path& robot_file, std::optional<int> max_order = std::nullopt)
@@ -345,6 +355,7 @@ class ChainReplay {
     r.markers = record / "markers.trc";
     r.marker_sites = record / "markers.trc.sites";
     r.force_log = record / "force.csv";
+    r.rest = record / "rest.csv";
     r.vtu_frames = 0;
     const pc::ReplaySummary s = pc::replay_to_directory(g_, model_, r, out);
     const Eigen::Vector3d e = *s.force_axis_rms_error_n, f = *s.force_axis_rms_n;
@@ -379,7 +390,8 @@ class ChainReplay {
 // is within 1.5x of the true one's force and shape errors. Regenerated with the robot file's
 // reduction block as it is, its order differs (the energy criterion 0.999 keeps 0.99923 at r = 7
 // for the true material; with the prior's beta, which neither stage informs here, r = 8): printed,
-// not asserted, since that is issue 22's open part (docs/replay.md, "The chain closes").
+// not asserted, since r = 8 is up to 1.55x worse on these records (docs/replay.md, "The chain
+// closes").
 TEST(ReplayChainLong, MaterialIdentifiedFromAWrongPriorReplaysAsWellAsTheTrueOne) {
   const std::filesystem::path bar = std::filesystem::path(PROPRIO_EXAMPLES_DIR) / "robots" / "bar.yaml";
   const proprio::test::ScratchFolder dir("proprio_codegen_replay_chain");
