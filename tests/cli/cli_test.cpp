@@ -197,7 +197,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"malformed force", kCoarseBar, "static", "--force tip=1,0 --probe 0.005,0.005,0.1", "--force"}));
 
 // `proprio estimate --log -` (docs/replay.md) on the tiny cantilever of tests/generated: a robot
-// piping its samples gets one line per line, the header for the header.
+// piping its samples gets one line per line, the header for the header, for one case and for the
+// moving contact.
 TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
   const fs::path log = scratch() / "stream.csv";
   std::ofstream(log) << "t,a.ax,a.ay,a.az,a.gx,a.gy,a.gz,b.ax,b.ay,b.az,b.gx,b.gy,b.gz\n"
@@ -207,15 +208,26 @@ TEST(Cli, EstimateFromStandardInputAnswersEveryLine) {
   const std::string robot = std::string(PROPRIO_GENERATED_DATA_DIR) + "/tiny.yaml";
   const Result r = run("estimate " + robot + " --log - --case tip < " + log.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  std::istringstream lines(r.out);
-  std::vector<std::string> got;
-  for (std::string l; std::getline(lines, l);) got.push_back(l);
+  const auto lines_of = [](const std::string& text) {
+    std::istringstream in(text);
+    std::vector<std::string> out;
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const std::vector<std::string> got = lines_of(r.out);
   ASSERT_EQ(got.size(), 4u) << r.out;
   EXPECT_EQ(got[0], "t,case,fx,fy,fz,xi0,xi1,xi2,xi3,xi4,xi5,nis,status");
   EXPECT_EQ(got[2].substr(got[2].rfind(',') + 1), "masked");  // IMU b's empty cells
+  // the moving contact over both cases: the active case per line, no xi
   const Result moving = run("estimate " + robot + " --log - --moving < " + log.string());
-  EXPECT_EQ(moving.exit_code, 1);
-  EXPECT_NE(moving.out.find("--moving: the moving-contact estimator"), std::string::npos) << moving.out;
+  ASSERT_EQ(moving.exit_code, 0) << moving.out;
+  const std::vector<std::string> rows = lines_of(moving.out);
+  ASSERT_EQ(rows.size(), 4u) << moving.out;
+  EXPECT_EQ(rows[0], "t,case,fx,fy,fz,nis,status");
+  EXPECT_EQ(rows[1].substr(0, 6), "0,mid,");
+  const Result both = run("estimate " + robot + " --log - --moving --case tip < " + log.string());
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.out.find("--moving runs every contact case; it takes no --case"), std::string::npos) << both.out;
   const Result strategy = run("estimate " + robot + " --log - --case tip --strategy Kalman < " + log.string());
   EXPECT_EQ(strategy.exit_code, 1);
   EXPECT_NE(strategy.out.find("--strategy: `Kalman` is not a replay strategy"), std::string::npos) << strategy.out;

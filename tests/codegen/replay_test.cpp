@@ -136,6 +136,42 @@ TEST_F(Replay, SimulateThenEstimateWritesTheEstimatesAndComparesWithMarkersAndFo
   EXPECT_EQ(estimates.str(), read_text(out / "estimates.csv"));
 }
 
+// --moving on the record, which presses `tip` throughout while the detector starts on `mid`
+// (the robot file's first case): it moves to `tip`, and the force log's `case` column (simulate
+// writes it) scores the active case per sample.
+TEST_F(Replay, MovingContactFindsThePressedCaseAndScoresItAgainstTheForceLog) {
+  pc::ReplayRequest r = request("");
+  r.moving = true;
+  r.markers = dir_ / "markers.trc";
+  r.marker_sites = dir_ / "markers.trc.sites";
+  r.force_log = dir_ / "force.csv";
+  const auto out = dir_ / "moving";
+  const pc::ReplaySummary s = pc::replay_to_directory(*generated_, *model_, r, out);
+  EXPECT_EQ(s.contact_case, "moving");
+  EXPECT_EQ(s.strategy, "MovingContactEstimator");
+  const std::vector<std::string> rows = lines_of(read_text(out / "estimates.csv"));
+  ASSERT_EQ(rows.size(), 502u);
+  EXPECT_EQ(rows[0], "t,case,fx,fy,fz,nis,status");
+  EXPECT_EQ(rows[1].substr(0, 6), "0,mid,");
+  EXPECT_EQ(rows.back().substr(rows.back().find(',') + 1, 4), "tip,");
+  ASSERT_TRUE(s.switches && s.case_accuracy);
+  EXPECT_GE(*s.switches, 1u);
+  EXPECT_EQ(s.case_samples, 501u);
+  EXPECT_GT(*s.case_accuracy, 0.5);  // the detector's delay aside, `tip`
+  const auto report = nlohmann::json::parse(read_text(out / "report.json"));
+  for (const char* key : {"switches", "case_accuracy", "case_samples", "marker_rms_m", "force_rel_rms_error"})
+    EXPECT_TRUE(report.contains(key)) << key;
+  // a force log naming a case the robot does not have
+  const auto bad = dir_ / "force_bad_case.csv";
+  pc::ForceLog f = pc::read_force_log(dir_ / "force.csv");
+  f.contact_case[7] = 2;
+  pc::write_force_log(bad, f);
+  r.force_log = bad;
+  EXPECT_EQ(error_message([&] { pc::replay_to_directory(*generated_, *model_, r, dir_ / "y"); }),
+            bad.string() + ": sample 8 names contact case 2; robot `tiny` has 2 (0 to 1)");
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "y"));
+}
+
 TEST_F(Replay, MissingCellsMaskTheirImuAndARestRecordLetsTheLogStartDeformed) {
   // sample 100: IMU a's gyro z missing; sample 200: both IMUs missing
   const auto log = edited_log("masked.csv", [](std::vector<std::string>& l) {
@@ -230,16 +266,38 @@ TEST(ReplayRequest, BadRequestsAreRefusedByNameBeforeAnyWork) {
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("side")); }),
             "--case: `side` is not a contact case of robot `tiny` (mid, tip)");
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, request("")); }),
-            "robot `tiny` has 2 contact cases: choose one with --case NAME (mid, tip)");
+            "robot `tiny` has 2 contact cases: choose one with --case NAME, or --moving (mid, tip)");
   pc::ReplayRequest moving = request("tip");
   moving.moving = true;
-  EXPECT_NE(error_message([&] { pc::replay_case(robot, moving); }).find("--moving: the moving-contact estimator"), std::string::npos);
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, moving); }), "--moving runs every contact case; it takes no --case");
+  moving.contact_case.clear();
+  EXPECT_EQ(pc::replay_case(robot, moving), "moving");
+  moving.strategy = pc::ReplayStrategy::AugmentedKalman;
+  EXPECT_EQ(error_message([&] { pc::replay_case(robot, moving); }), "--moving runs the moving-contact estimator; it takes no --strategy");
+  moving.strategy = pc::ReplayStrategy::automatic;
+  pc::RobotSpec one = robot;
+  one.contacts.resize(1);
+  EXPECT_EQ(error_message([&] { pc::replay_case(one, moving); }),
+            "--moving: robot `tiny` has one contact case; the moving contact is between two or more (replay it with --case)");
   pc::ReplayRequest half = request("tip");
   half.markers = "markers.trc";
   EXPECT_EQ(error_message([&] { pc::replay_case(robot, half); }), "--markers needs --marker-sites FILE");
   EXPECT_EQ(pc::replay_case(robot, request("mid")), "mid");
 }
 
+
+// The pressures a step applies are the previous row's (MATH.md §4), a missing one filled as
+// `identify` fills its inputs (fill_missing_samples()), zero before the first row.
+TEST(ReplayPressures, EachStepAppliesThePreviousRowsFilledPressure) {
+  pc::SensorLog log;
+  log.chambers = {"c"};
+  log.t = {0.0, 0.001, 0.002, 0.003};
+  log.pressure.resize(1, 4);
+  log.pressure << 100.0, std::nan(""), 300.0, std::nan("");
+  EXPECT_EQ(pc::applied_pressures(log), (Eigen::MatrixXd(1, 4) << 0.0, 100.0, 200.0, 300.0).finished());
+  log.pressure.setConstant(std::nan(""));
+  EXPECT_EQ(error_message([&] { pc::applied_pressures(log); }), "the sensor log's column 'c.p' has no sample: every cell is empty or NaN");
+}
 
 // ---- the chain closes (issue 22; docs/replay.md, "The chain closes") ---------------------------
 
@@ -248,7 +306,9 @@ TEST(ReplayRequest, BadRequestsAreRefusedByNameBeforeAnyWork) {
 // decade below the first mode, -80 dB there), RMS for a static tip deflection of about 5 % of
 // the length, starting from rest. `noisy`: markers as the issue's identification target has them
 // (0.5 mm noise, 5 % missing, a camera 10 degrees and 50 mm off); else exact markers in the
-// model's frame, whose replay error is then the estimator's alone.
+// model's frame, whose replay error is then the estimator's alone. Beside the log, `rest.csv`: the
+// IMUs' noise-free readings at rest (the synthesized mounting is the body frame, gravity world -z),
+// what a long record at rest averages to, for the replay's `--rest`.
 pc::SimulateSummary bar_record(const pc::RobotSpec& robot, const pc::FemModel& model, std::uint64_t seed, double duration,
                                bool noisy, const std::filesystem::path& dir) {
   pc::SimulateRequest r;
@@ -266,7 +326,15 @@ pc::SimulateSummary bar_record(const pc::RobotSpec& robot, const pc::FemModel& m
   r.marker_noise = noisy ? 0.5e-3 : 0.0;
   r.marker_missing = noisy ? 0.05 : 0.0;
   if (noisy) r.camera_to_model = pc::random_camera(10.0, 0.05, seed + 3);
-  return pc::simulate_to_directory(robot, model, r, dir / "truth");
+  const pc::SimulateSummary summary = pc::simulate_to_directory(robot, model, r, dir / "truth");
+  pc::SensorLog rest;
+  for (const pc::ImuSpec& imu : robot.sensors.imus) rest.imus.push_back(imu.name);
+  rest.t = {0.0};
+  rest.accel = Eigen::Vector3d(0, 0, 9.80665).replicate(static_cast<Eigen::Index>(rest.imus.size()), 1);
+  rest.gyro = Eigen::VectorXd::Zero(rest.accel.rows());
+  rest.pressure.resize(0, 1);
+  pc::write_sensor_log(dir / "rest.csv", rest);
+  return summary;
 }
 
 struct ChainErrors {
@@ -275,7 +343,7 @@ struct ChainErrors {
 };
 
 // `robot_file` generated as `proprio estimate` does it (its reduction block; `max_order`, when
-// given, caps r instead), and records replayed on seg7.
+// given, caps r instead), and records replayed on seg7 from their rest record (bar_record()).
 class ChainReplay {
  public:
   explicit ChainReplay(const std::filesystem::path& robot_file, std::optional<int> max_order = std::nullopt)
@@ -287,6 +355,7 @@ class ChainReplay {
     r.markers = record / "markers.trc";
     r.marker_sites = record / "markers.trc.sites";
     r.force_log = record / "force.csv";
+    r.rest = record / "rest.csv";
     r.vtu_frames = 0;
     const pc::ReplaySummary s = pc::replay_to_directory(g_, model_, r, out);
     const Eigen::Vector3d e = *s.force_axis_rms_error_n, f = *s.force_axis_rms_n;
@@ -321,7 +390,8 @@ class ChainReplay {
 // is within 1.5x of the true one's force and shape errors. Regenerated with the robot file's
 // reduction block as it is, its order differs (the energy criterion 0.999 keeps 0.99923 at r = 7
 // for the true material; with the prior's beta, which neither stage informs here, r = 8): printed,
-// not asserted, since that is issue 22's open part (docs/replay.md, "The chain closes").
+// not asserted, since r = 8 is up to 1.55x worse on these records (docs/replay.md, "The chain
+// closes").
 TEST(ReplayChainLong, MaterialIdentifiedFromAWrongPriorReplaysAsWellAsTheTrueOne) {
   const std::filesystem::path bar = std::filesystem::path(PROPRIO_EXAMPLES_DIR) / "robots" / "bar.yaml";
   const proprio::test::ScratchFolder dir("proprio_codegen_replay_chain");
