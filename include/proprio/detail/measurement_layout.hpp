@@ -23,6 +23,10 @@ struct MeasurementLayout {
   int imus = 0;
   bool rates = false;
   constexpr int rows() const noexcept { return (rates ? 12 : 6) * imus; }
+  /// Independent values among the rows: each IMU's 6 rows of a kind are A theta, a plate rotation
+  /// of 3 components (plate_rows_covariance, imu_noise.hpp), so a consistent filter's normalized
+  /// innovation squared has this many degrees of freedom, not rows() (MATH.md §11).
+  constexpr int rank() const noexcept { return (rates ? 6 : 3) * imus; }
   constexpr int displacement_row(int imu) const noexcept { return (rates ? 6 * imus : 0) + 6 * imu; }
   constexpr int velocity_row(int imu) const noexcept { return 6 * imu; }  // only if rates
 };
