@@ -29,6 +29,9 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--force-rms", req->inputs.force_rms, "RMS of each force component (N); 0 = automatic")
       ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_option("--force-cutoff", req->inputs.force_cutoff_hz, "force band limit (Hz)")->check(finite_number(0.0, Bound::exclusive));
+  cmd->add_option("--force-highpass", req->inputs.force_highpass_hz,
+                  "also high-pass the force here (Hz, below --force-cutoff): a band-pass, energy at the higher modes")
+      ->check(finite_number(0.0, Bound::exclusive));
   cmd->add_option("--pressure-max", req->inputs.pressure_max, "chamber pressures lie in [0, this] (Pa)")
       ->check(finite_number(0.0, Bound::inclusive));
   cmd->add_option("--pressure-cutoff", req->inputs.pressure_cutoff_hz, "pressure band limit (Hz)")->check(finite_number(0.0, Bound::exclusive));

@@ -311,6 +311,26 @@ TEST(Butterworth, HigherOrderCascadeHasButterworthMagnitudeAndExactNoiseGain) {
   for (int bad : {0, 1, 3, 10}) EXPECT_THROW(pc::ButterworthLowpass::design(bad, fc, fs), pc::Error) << bad;
 }
 
+TEST(Butterworth, BandPassHasButterworthSkirtsOnBothSides) {
+  const double fs = 1000.0, lo = 4.0, hi = 15.0;
+  const pc::ButterworthLowpass f = pc::ButterworthLowpass::band(4, lo, hi, fs);
+  ASSERT_EQ(f.sections.size(), 4u);
+  auto power = [&](double hz) {
+    const std::complex<double> z = std::polar(1.0, -2.0 * M_PI * hz / fs);
+    std::complex<double> h = 1.0;
+    for (const auto& s : f.sections) h *= (s.b0 + s.b1 * z + s.b2 * z * z) / (1.0 + s.a1 * z + s.a2 * z * z);
+    return std::norm(h);
+  };
+  EXPECT_NEAR(power(0.0), 0.0, 1e-20);
+  EXPECT_NEAR(power(std::sqrt(lo * hi)), 1.0, 0.02);  // the pass band, between the two cutoffs
+  // Half power at each cutoff, less the other filter's skirt there: (1 + (lo / hi)^8)^-1.
+  EXPECT_NEAR(power(lo), 0.5 / (1.0 + std::pow(lo / hi, 8)), 1e-3);
+  EXPECT_NEAR(power(hi), 0.5 / (1.0 + std::pow(lo / hi, 8)), 1e-3);
+  EXPECT_NEAR(std::log10(power(lo / 10.0)), -8.0, 0.05);  // 80 dB per decade below, as above
+  EXPECT_THROW(pc::ButterworthLowpass::band(4, hi, lo, fs), pc::Error);
+  EXPECT_THROW(pc::ButterworthLowpass::band(4, 0.0, hi, fs), pc::Error);
+}
+
 TEST(RandomInputs, SteepFilterAtALowCutoffKeepsTheRequestedRms) {
   // A steep filter at the demo bar's cutoff: 0.15 Hz at 1 kHz, 8th order (poles within 1e-3 of 1).
   pc::RandomInputOptions o;

@@ -100,6 +100,13 @@ double raised_cosine(double s, double width) {
   return 0.5 * (1.0 - std::cos(std::numbers::pi * s / width));
 }
 
+/// The forces' filter: the low-pass, or the band-pass with a high-pass frequency.
+ButterworthLowpass force_filter(const RandomInputOptions& o) {
+  if (o.force_highpass_hz > 0.0)
+    return ButterworthLowpass::band(o.force_filter_order, o.force_highpass_hz, o.force_cutoff_hz, 1.0 / o.dt);
+  return ButterworthLowpass::design(o.force_filter_order, o.force_cutoff_hz, 1.0 / o.dt);
+}
+
 void require(bool ok, const std::string& what) {
   if (!ok) throw Error("random inputs: " + what);
 }
@@ -124,6 +131,16 @@ Butterworth2 Butterworth2::lowpass(double cutoff_hz, double sample_hz, double da
   return f;
 }
 
+Butterworth2 Butterworth2::highpass(double cutoff_hz, double sample_hz, double damping) {
+  // The low-pass's denominator; the numerator s^2 maps to (1 - z^-1)^2 / k^2.
+  Butterworth2 f = lowpass(cutoff_hz, sample_hz, damping);
+  const double k = std::tan(std::numbers::pi * cutoff_hz / sample_hz);
+  f.b0 = f.b0 / (k * k);
+  f.b1 = -2.0 * f.b0;
+  f.b2 = f.b0;
+  return f;
+}
+
 double Butterworth2::noise_gain() const {
   // State s_k = [w_{k-1}, w_{k-2}] of direct form II.
   const SectionStateSpace ss(*this);
@@ -137,6 +154,17 @@ ButterworthLowpass ButterworthLowpass::design(int order, double cutoff_hz, doubl
   for (int k = 1; k <= order / 2; ++k)
     f.sections.push_back(Butterworth2::lowpass(
         cutoff_hz, sample_hz, 2.0 * std::sin((2.0 * k - 1.0) * std::numbers::pi / (2.0 * order))));
+  return f;
+}
+
+ButterworthLowpass ButterworthLowpass::band(int order, double highpass_hz, double cutoff_hz, double sample_hz) {
+  if (!(highpass_hz > 0.0 && highpass_hz < cutoff_hz))
+    throw Error("Butterworth band-pass: the high-pass frequency must lie in (0, " + std::to_string(cutoff_hz) +
+                ") Hz (below the low-pass cutoff), got " + std::to_string(highpass_hz) + " Hz");
+  ButterworthLowpass f = design(order, cutoff_hz, sample_hz);
+  for (int k = 1; k <= order / 2; ++k)
+    f.sections.push_back(Butterworth2::highpass(
+        highpass_hz, sample_hz, 2.0 * std::sin((2.0 * k - 1.0) * std::numbers::pi / (2.0 * order))));
   return f;
 }
 
@@ -175,6 +203,8 @@ RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(opti
   require(o.force_rms >= 0.0 && std::isfinite(o.force_rms),
           "force RMS must be >= 0, got " + std::to_string(o.force_rms) + " N");
   require(o.force_peak >= 0.0, "force peak must be >= 0, got " + std::to_string(o.force_peak));
+  require(o.force_highpass_hz >= 0.0 && std::isfinite(o.force_highpass_hz),
+          "force high-pass frequency must be >= 0, got " + std::to_string(o.force_highpass_hz) + " Hz");
   require(o.pressure_max >= 0.0 && std::isfinite(o.pressure_max),
           "maximum pressure must be >= 0, got " + std::to_string(o.pressure_max) + " Pa");
   require(o.ramp >= 0.0, "ramp must be >= 0, got " + std::to_string(o.ramp) + " s");
@@ -188,7 +218,7 @@ RandomInputs::RandomInputs(RandomInputOptions options) : options_(std::move(opti
   for (int c : o.contact_schedule)
     require(c >= -1, "contact schedule entry " + std::to_string(c) + " (cases are >= 0, -1 = none)");
   // Validates both cutoffs against the sample rate now, not at generate().
-  (void)ButterworthLowpass::design(o.force_filter_order, o.force_cutoff_hz, 1.0 / o.dt);
+  (void)force_filter(o);
   require(o.force_mean.allFinite(), "force mean must be finite");
   (void)Butterworth2::lowpass(o.pressure_cutoff_hz, 1.0 / o.dt);
 }
@@ -199,7 +229,7 @@ InputSeries RandomInputs::generate(int chamber_count) const {
   const long steps = std::max(1L, std::lround(o.duration / o.dt));
   const Eigen::Index samples = steps + 1;
   const double fs = 1.0 / o.dt;
-  const ButterworthLowpass force_filter = ButterworthLowpass::design(o.force_filter_order, o.force_cutoff_hz, fs);
+  const ButterworthLowpass force_filter = codegen::force_filter(o);
   const Butterworth2 pressure_filter = Butterworth2::lowpass(o.pressure_cutoff_hz, fs);
   const double force_scale = o.force_rms / std::sqrt(force_filter.noise_gain());
   const double pressure_scale = 1.0 / std::sqrt(pressure_filter.noise_gain());

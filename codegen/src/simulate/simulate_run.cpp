@@ -88,6 +88,7 @@ nlohmann::json options_json(const RandomInputOptions& o, const SimulationRecord&
           {"force_peak_N", o.force_peak},
           {"force_cutoff_hz", o.force_cutoff_hz},
           {"force_filter_order", o.force_filter_order},
+          {"force_highpass_hz", o.force_highpass_hz},
           {"force_mean_N", {o.force_mean.x(), o.force_mean.y(), o.force_mean.z()}},
           {"warmup_s", o.warmup},
           {"pressure_max_Pa", o.pressure_max},

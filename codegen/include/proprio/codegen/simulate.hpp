@@ -85,6 +85,9 @@ struct Butterworth2 {
   /// Throws Error unless 0 < cutoff_hz < sample_hz / 2. `damping` is the analog section's
   /// 1 / (s^2 + damping s + 1) coefficient (sqrt 2: the 2nd-order Butterworth itself).
   static Butterworth2 lowpass(double cutoff_hz, double sample_hz, double damping = 1.4142135623730951);
+  /// The high-pass of the same prototype, s^2 / (s^2 + damping s + 1): unit gain at sample_hz / 2,
+  /// zero at 0 Hz. Throws as lowpass().
+  static Butterworth2 highpass(double cutoff_hz, double sample_hz, double damping = 1.4142135623730951);
   /// Stationary output variance for unit-variance white input: sum of the squared impulse
   /// response (closed form of the 2nd-order recursion).
   double noise_gain() const;
@@ -97,6 +100,10 @@ struct ButterworthLowpass {
   std::vector<Butterworth2> sections;
   /// Throws Error unless order is even and in [2, 8] and 0 < cutoff_hz < sample_hz / 2.
   static ButterworthLowpass design(int order, double cutoff_hz, double sample_hz);
+  /// The band-pass: design(order, cutoff_hz, ...) followed by the high-pass of the same order at
+  /// highpass_hz (< cutoff_hz), its sections Butterworth2::highpass with the same dampings; the
+  /// magnitude falls by 20 n dB per decade below highpass_hz too. Throws as design().
+  static ButterworthLowpass band(int order, double highpass_hz, double cutoff_hz, double sample_hz);
   int order() const { return 2 * static_cast<int>(sections.size()); }
   /// Stationary output variance of the cascade for unit-variance white input (discrete Lyapunov
   /// equation of the cascade's state space, solved exactly).
@@ -110,7 +117,8 @@ struct ButterworthLowpass {
 ///     Sample k (k = 0..N, N = round(duration / dt)) takes its channels in this order:
 ///     fx, fy, fz, then one per chamber (3 + p normals per sample).
 ///  2. Each channel is filtered by a Butterworth low-pass starting from rest (forces:
-///     ButterworthLowpass::design(force_filter_order, force_cutoff_hz, 1/dt); pressures:
+///     ButterworthLowpass::design(force_filter_order, force_cutoff_hz, 1/dt), or ::band() with
+///     force_highpass_hz > 0; pressures:
 ///     Butterworth2::lowpass(pressure_cutoff_hz, 1/dt)), and divided by sqrt(noise_gain()) so
 ///     its stationary standard deviation is 1: y_c,k. With warmup > 0 the filters first take
 ///     round(warmup / dt) samples' normals (same channel order) whose outputs are dropped.
@@ -134,6 +142,9 @@ struct RandomInputOptions {
   double force_cutoff_hz = 5.0;     ///< Butterworth cutoff of the forces, in (0, 1/(2 dt))
   int force_filter_order = 2;       ///< even, 2..8: 20 n dB/decade above the cutoff. A static
                                     ///< estimator wants no force power near the first mode.
+  double force_highpass_hz = 0.0;   ///< > 0: the forces are band-pass, a high-pass of the same order
+                                    ///< here too (ButterworthLowpass::band): an identification record
+                                    ///< whose energy is at the higher modes, not the first's resonance
   Eigen::Vector3d force_mean = Eigen::Vector3d::Zero();  ///< N, added to the random part (a
                                     ///< contact that presses rather than pushes and pulls)
   double pressure_max = 20e3;       ///< Pa: pressures lie in [0, pressure_max] (>= 0)
