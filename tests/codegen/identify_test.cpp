@@ -113,6 +113,17 @@ InputSeries random_force(double duration, double cutoff_hz, unsigned seed, doubl
   return RandomInputs(o).generate(0);
 }
 
+/// The dynamic stage from wrong_prior() of the truth, nu fixed at the truth's, the marker noise given.
+IdentificationResult dynamic_stage_with_known_nu(const Robot& truth, const IdentificationRecord& rec, double noise) {
+  const Material prior = wrong_prior(truth.robot.material);
+  const Robot start = robot_model(&prior);
+  IdentifyOptions o;
+  o.stage = IdentifyStage::dynamic_only;
+  o.marker_noise = noise;
+  o.fixed["poisson_ratio"] = truth.robot.material.poisson_ratio;
+  return identify(start.robot, start.model, rec, o);
+}
+
 double zeta(const Material& m, double w) { return m.rayleigh_mass / (2 * w) + m.rayleigh_stiffness * w / 2; }
 
 }  // namespace
@@ -161,6 +172,51 @@ TEST(Identify, DynamicStageRecoversTheMaterialFromANoiseFreeRecord) {
   const RigidTransform cam = camera();
   EXPECT_LT((r.camera_to_model.rotation - cam.rotation).norm(), 1e-4);
   EXPECT_LT((r.camera_to_model.translation - cam.translation).norm(), 1e-5);
+}
+
+TEST(Identify, AWrongStartOfALightlyDampedBodyFindsTheTrueMinimum) {
+  // A lightly damped truth (beta 2e-4: a damping ratio of 0.5 % at the first mode) under a force
+  // over its first modes, and a prior 30-60 % wrong (E +50 %, rho -33 %, nu 0.3, alpha +60 %, beta
+  // -50 %): from the prior itself the fit ends in another minimum (E 9 times the truth); from the
+  // time scale and compliance a scan finds (time_scale_start()) it ends at the truth.
+  Material m = parse_robot(kRobot).material;
+  m.rayleigh_stiffness = 2e-4;
+  const Robot truth = robot_model(&m);
+  const IdentificationRecord rec = record_of(truth.model, random_force(1.0, 20.0, 3, 0.002), 5, 0.0, 1);
+  Material prior = m;
+  prior.youngs_modulus *= 1.5;
+  prior.density /= 1.5;
+  prior.poisson_ratio = 0.3;
+  prior.rayleigh_mass *= 1.6;
+  prior.rayleigh_stiffness *= 0.5;
+  const Robot start = robot_model(&prior);
+  IdentifyOptions o;
+  o.stage = IdentifyStage::dynamic_only;
+  o.marker_noise = 1e-4;
+  const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 1e-3);
+  EXPECT_NEAR(r.material.density / 1070, 1.0, 1e-3);
+  EXPECT_NEAR(r.material.poisson_ratio, 0.45, 1e-3);
+  EXPECT_LT(r.marker_rms_m, 1e-5);
+}
+
+TEST(Identify, AHeldRayleighCoefficientWidensTheOthersInterval) {
+  // A force band-limited about the first mode informs its damping ratio, not how alpha and beta
+  // share it: alpha is held at its wrong prior (0.75, truth 0.5) and beta takes up the first
+  // mode's damping. beta's interval allows for alpha anywhere the first mode's damping permits
+  // (held_damping_std()), so it covers the truth.
+  const Robot truth = robot_model();
+  const IdentificationRecord rec = record_of(truth.model, random_force(1.0, 12.0, 3, 0.002), 5, 1e-4, 1);
+  const IdentificationResult r = dynamic_stage_with_known_nu(truth, rec, 1e-4);
+  const IdentifiedParameter &alpha = r.parameters[3], &beta = r.parameters[4];
+  ASSERT_FALSE(alpha.identifiable) << alpha.relative_std;
+  EXPECT_EQ(alpha.value, wrong_prior(truth.robot.material).rayleigh_mass);
+  ASSERT_TRUE(beta.identifiable);
+  const double truth_beta = truth.robot.material.rayleigh_stiffness;
+  // Biased by the held alpha beyond its interval given alpha (relative_std, the conditional one).
+  EXPECT_GT(std::abs(beta.value / truth_beta - 1.0), 1.96 * beta.relative_std) << beta.value;
+  EXPECT_LT(beta.ci95_lo, truth_beta);
+  EXPECT_GT(beta.ci95_hi, truth_beta);
 }
 
 /// Exact static frames, x = K^-1 (A_e f + M g), for a tip force (to 0.05 N, the tip moving ~3 mm)
@@ -325,13 +381,7 @@ TEST(Identify, ASwappedMarkerIsDownWeighted) {
   const Robot truth = robot_model();
   IdentificationRecord rec = record_of(truth.model, random_force(1.0, 20.0, 5, 0.002), 5, 1e-5, 3);
   std::swap(rec.markers.markers[0], rec.markers.markers[1]);  // labels exchanged by the tracker
-  const Material prior = wrong_prior(truth.robot.material);
-  const Robot start = robot_model(&prior);
-  IdentifyOptions o;
-  o.stage = IdentifyStage::dynamic_only;
-  o.marker_noise = 1e-5;
-  o.fixed["poisson_ratio"] = 0.45;
-  const IdentificationResult r = identify(start.robot, start.model, rec, o);
+  const IdentificationResult r = dynamic_stage_with_known_nu(truth, rec, 1e-5);
   EXPECT_NEAR(r.material.youngs_modulus / 1e5, 1.0, 5e-3);
   EXPECT_EQ(r.outlier_markers.size(), 2u);
 }

@@ -10,6 +10,9 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <tuple>
+#include <utility>
 
 #include "io/number_text.hpp"
 #include "marker_fit.hpp"
@@ -26,6 +29,10 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A marker site farther than this from the body is refused by name (marker_operator()).
 constexpr double kMaxSiteDistance = 2e-3;
+/// The start's scan over the time scale sqrt(rho / E) (time_scale_start()): a factor 2.5 either
+/// way, as far as a start 60 % wrong in both E and rho puts it (E 2.5 times the truth, rho 1 / 2.5
+/// of it, or the reverse), in steps of 1 %.
+constexpr double kTimeScaleSpan = 0.92, kTimeScaleStep = 0.01;
 
 /// A value given for parameter i (--fix) within the robot file's limits (robot.hpp, `limits`).
 void check_value(int i, const std::string& name, double v) {
@@ -67,6 +74,35 @@ double relative_std(const Theta& theta, const Theta& prior, const Eigen::Matrix<
   const double sd = std::sqrt(std::max(cov(i, i), 0.0));
   if (identify_detail::logarithmic(i)) return sd;
   return sd / std::max(std::abs(theta[i]), i >= 3 ? std::abs(prior[i]) : 0.0);
+}
+
+/// The `count` lowest modes of `material` (its K_1(nu), M_1 from `basis`): omega_i = sqrt(E lambda_i /
+/// rho) and the Rayleigh damping ratio zeta_i = alpha / (2 omega_i) + beta omega_i / 2.
+std::vector<ModalDamping> modal_damping_of(const MaterialBasis& basis, const Material& material, int count) {
+  ModeSolver modes(basis.K(1.0, material.poisson_ratio), basis.M_1);
+  const Modes& found = modes.grow(std::min<int>(count, static_cast<int>(basis.M_1.rows()) - 1));
+  std::vector<ModalDamping> out;
+  for (Eigen::Index i = 0; i < std::min<Eigen::Index>(count, found.eigenvalues.size()); ++i) {
+    const double w = std::sqrt(material.youngs_modulus * found.eigenvalues[i] / material.density);
+    out.push_back({w / (2.0 * std::numbers::pi), material.rayleigh_mass / (2.0 * w) + material.rayleigh_stiffness * w / 2.0});
+  }
+  return out;
+}
+
+/// The standard deviation a held Rayleigh coefficient (i = 3: alpha, 4: beta) is believed within when
+/// the record informs only the first mode's damping ratio zeta_1 = alpha / (2 omega_1) + beta omega_1 / 2:
+/// with both coefficients >= 0 the held one lies in [0, 2 omega_1 zeta_1] (alpha) or
+/// [0, 2 zeta_1 / omega_1] (beta), uniform there (a range's standard deviation, its width / sqrt 12).
+double held_damping_std(int i, const ModalDamping& first) {
+  const double w = 2.0 * std::numbers::pi * first.frequency_hz;
+  return (i == 3 ? 2.0 * w * first.damping_ratio : 2.0 * first.damping_ratio / w) / std::sqrt(12.0);
+}
+
+/// theta_i +- 1.96 standard deviations from `cov`, in the parameter's units (E, rho from their logarithms).
+std::pair<double, double> interval95(const Theta& theta, const Eigen::Matrix<double, kParameters, kParameters>& cov, int i) {
+  const double sd = std::sqrt(std::max(cov(i, i), 0.0));
+  if (identify_detail::logarithmic(i)) return {std::exp(theta[i] - 1.96 * sd), std::exp(theta[i] + 1.96 * sd)};
+  return {theta[i] - 1.96 * sd, theta[i] + 1.96 * sd};
 }
 
 }  // namespace
@@ -211,8 +247,15 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   const auto run_stage = [&](identify_detail::MarkerModel& model_of_stage, std::array<bool, kParameters> wanted,
                              const std::string& stage) {
     const Theta start = theta;
+    std::optional<ModalDamping> first_mode;
     for (int i = 0; i < kParameters; ++i) wanted[static_cast<std::size_t>(i)] = wanted[static_cast<std::size_t>(i)] && !fixed[static_cast<std::size_t>(i)];
     for (int round = 0; round <= kParameters; ++round) {
+      // A start 30-60 % wrong in E and rho may put the model's time scale outside the basin of the
+      // true minimum: each fit starts from the best time scale of a scan instead (time_scale_start();
+      // again after a parameter is held, which moves the others).
+      if (wanted[0] && wanted[2])
+        theta = identify_detail::time_scale_start(model_of_stage, fit_obs, theta, pose, sigma, options.robust_threshold,
+                                                  kTimeScaleSpan, kTimeScaleStep);
       identify_detail::FitSettings settings;
       settings.free = wanted;
       settings.sigma = sigma;
@@ -222,6 +265,12 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
       // anywhere in the robot file's range (a uniform distribution's standard deviation).
       if (!wanted[1] && !fixed[1] && !result.parameters[1].identifiable)
         settings.held_std[1] = (limits::poisson_max - limits::poisson_min) / std::sqrt(12.0);
+      // A Rayleigh coefficient held because the record does not inform it is not known either: the
+      // other one's interval allows for it anywhere the first mode's damping ratio permits.
+      for (const int i : {3, 4})
+        if (first_mode && !wanted[static_cast<std::size_t>(i)] && wanted[static_cast<std::size_t>(7 - i)] &&
+            !fixed[static_cast<std::size_t>(i)] && !result.parameters[static_cast<std::size_t>(i)].identifiable)
+          settings.held_std[static_cast<std::size_t>(i)] = held_damping_std(i, *first_mode);
       const identify_detail::FitResult fit = identify_detail::fit_markers(model_of_stage, fit_obs, m, theta, pose, settings);
       result.iterations += fit.iterations;
       theta = fit.theta;
@@ -247,18 +296,32 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
         for (int i = 0; i < kParameters; ++i) {
           if (!wanted[static_cast<std::size_t>(i)]) continue;
           IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(i)];
-          const double sd = std::sqrt(std::max(cov_marginal(i, i), 0.0));
           p.identifiable = true;
           p.stage = stage;
           p.relative_std = relative_std(theta, theta_prior, cov, i);
-          if (identify_detail::logarithmic(i)) {
-            p.ci95_lo = std::exp(theta[i] - 1.96 * sd);
-            p.ci95_hi = std::exp(theta[i] + 1.96 * sd);
-          } else {
-            p.ci95_lo = theta[i] - 1.96 * sd;
-            p.ci95_hi = theta[i] + 1.96 * sd;
-          }
+          std::tie(p.ci95_lo, p.ci95_hi) = interval95(theta, cov_marginal, i);
         }
+        // The others' dependence on a held nu is not linear (the stiffness of a body held by a
+        // clamp grows without bound as nu nears 0.5), so the marginal interval about the held
+        // value may not reach as far as nu's range takes them: the intervals also span the fits
+        // with nu at either end of the robot file's range, each with its conditional interval.
+        if (settings.held_std[1] > 0.0)
+          for (const double nu_end : {limits::poisson_min, limits::poisson_max}) {
+            Theta t = theta;
+            t[1] = nu_end;
+            identify_detail::FitSettings at_end = settings;
+            at_end.held_std = {};
+            const identify_detail::FitResult f = identify_detail::fit_markers(model_of_stage, fit_obs, m, t, pose, at_end);
+            result.iterations += f.iterations;
+            const double scale = options.marker_noise > 0.0 ? 1.0 : (f.sigma_estimate * f.sigma_estimate) / (sigma * sigma);
+            for (int i = 0; i < kParameters; ++i) {
+              if (!wanted[static_cast<std::size_t>(i)]) continue;
+              IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(i)];
+              const auto [lo, hi] = interval95(f.theta, scale * f.theta_covariance, i);
+              p.ci95_lo = std::min(p.ci95_lo, lo);
+              p.ci95_hi = std::max(p.ci95_hi, hi);
+            }
+          }
         return;
       }
       IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(worst)];
@@ -267,6 +330,10 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
         p.relative_std = worst_std;
         p.ci95_lo = p.ci95_hi = kNaN;
       }
+      // The first mode's damping as the fit with both Rayleigh coefficients free found it: what
+      // bounds the one held now (held_damping_std()).
+      if ((worst == 3 || worst == 4) && wanted[3] && wanted[4])
+        first_mode = modal_damping_of(basis, identify_detail::material_of(theta, prior), 1).front();
       wanted[static_cast<std::size_t>(worst)] = false;
       theta[worst] = start[worst];
     }
@@ -286,16 +353,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
   for (int i = 0; i < kParameters; ++i)
     result.parameters[static_cast<std::size_t>(i)].value = identify_detail::logarithmic(i) ? std::exp(theta[i]) : theta[i];
   result.material = identify_detail::material_of(theta, prior);
-  {
-    const SparseMatrix K1 = basis.K(1.0, result.material.poisson_ratio);
-    ModeSolver modes(K1, basis.M_1);
-    const Modes& found = modes.grow(std::min(4, model.n() - 1));
-    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(4, found.eigenvalues.size()); ++i) {
-      const double w = std::sqrt(result.material.youngs_modulus * found.eigenvalues[i] / result.material.density);
-      result.modal_damping.push_back({w / (2.0 * std::numbers::pi),
-                                      result.material.rayleigh_mass / (2.0 * w) + result.material.rayleigh_stiffness * w / 2.0});
-    }
-  }
+  result.modal_damping = modal_damping_of(basis, result.material, 4);
   result.camera_to_model = pose;
   result.marker_noise_m = sigma;
   for (int j = 0; j < m; ++j)

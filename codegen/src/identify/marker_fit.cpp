@@ -9,6 +9,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "marker_fit.hpp"
@@ -145,6 +146,59 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 }
 
 }  // namespace
+
+Theta time_scale_start(MarkerModel& model, const std::vector<Observation>& observations, const Theta& theta,
+                       const RigidTransform& pose, double sigma, double robust_threshold, double span, double step) {
+  // The observations in the model's frame, less their sites: what D must match.
+  std::vector<Eigen::Vector3d> y;
+  y.reserve(observations.size());
+  for (const Observation& o : observations) y.push_back(pose.apply(o.camera) - o.site);
+  const double a2 = robust_threshold * robust_threshold, inv_s2 = 1.0 / (sigma * sigma);
+  Theta best = theta;
+  double best_cost = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd D1, D2;
+  const int count = static_cast<int>(std::floor(span / step));
+  for (int g = -count; g <= count; ++g) {
+    // ln E + dw, ln rho - dw: the time scale moves by dw, E rho stays.
+    Theta t = theta;
+    t[0] += g * step;
+    t[2] -= g * step;
+    Theta t2 = t;
+    t2[0] += std::log(2.0);
+    t2[2] += std::log(2.0);
+    model.predict(t, D1);
+    model.predict(t2, D2);
+    const Eigen::MatrixXd A = 2.0 * (D1 - D2), G = 2.0 * D2 - D1;  // D(E / s, rho / s) = s A + G
+    std::vector<double> w(observations.size(), 1.0);
+    double s = 0.0, cost = 0.0;
+    for (int sweep = 0; sweep < 4; ++sweep) {  // least squares, then reweighted for the Huber loss
+      double num = 0.0, den = 0.0;
+      for (std::size_t k = 0; k < observations.size(); ++k) {
+        const Observation& o = observations[k];
+        const Eigen::Vector3d ak = A.block<3, 1>(3 * o.marker, o.frame);
+        num += w[k] * ak.dot(y[k] - G.block<3, 1>(3 * o.marker, o.frame));
+        den += w[k] * ak.squaredNorm();
+      }
+      if (!(den > 0.0) || !(num > 0.0)) break;
+      s = num / den;
+      cost = 0.0;
+      for (std::size_t k = 0; k < observations.size(); ++k) {
+        const Observation& o = observations[k];
+        const double r2 =
+            (y[k] - G.block<3, 1>(3 * o.marker, o.frame) - s * A.block<3, 1>(3 * o.marker, o.frame)).squaredNorm() * inv_s2;
+        w[k] = r2 <= a2 ? 1.0 : std::sqrt(a2 / r2);
+        cost += r2 <= a2 ? r2 : 2.0 * std::sqrt(a2 * r2) - a2;  // Huber, as ceres::HuberLoss
+      }
+    }
+    if (s > 0.0 && cost < best_cost) {
+      best_cost = cost;
+      best = t;
+      best[0] -= std::log(s);
+      best[2] -= std::log(s);
+    }
+  }
+  return best;
+}
 
 FitResult fit_markers(MarkerModel& model, const std::vector<Observation>& observations, int markers,
                       const Theta& theta0, const RigidTransform& pose0, const FitSettings& settings) {

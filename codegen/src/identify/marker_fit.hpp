@@ -96,6 +96,19 @@ struct FitResult {
   std::vector<double> marker_weight;  ///< per marker, its mean robust weight (1: inlier)
 };
 
+/// The start of a fit in E and rho, by a scan over the time scale (MATH.md §10 notes). At a fixed
+/// w = ln sqrt(E / rho) every marker model's displacements are D(E, rho) = A(w) / E + G(w): the
+/// response to the inputs scales as 1 / E (rho z'' + c z' + E lambda z = l, divided by E, depends on
+/// rho / E and c / E only) and the gravity sag is rho g / E. So at each w of a grid spanning
+/// [w0 - span, w0 + span] in steps of `step` (w0 that of theta), A and G come from two predictions
+/// (at E, rho and 2 E, 2 rho) and the compliance 1 / E that fits the observations best is a scalar
+/// least squares (reweighted for the Huber loss); the grid point of least robust cost is returned,
+/// its other entries theta's. The time scale is what makes a dynamic record's misfit multimodal (a
+/// resonance placed on the wrong side of a peak of the input's spectrum), the compliance is not.
+/// Returns theta when no grid point has a positive compliance (a record whose inputs move no marker).
+Theta time_scale_start(MarkerModel& model, const std::vector<Observation>& observations, const Theta& theta,
+                       const RigidTransform& pose, double sigma, double robust_threshold, double span, double step);
+
 /// Fit theta (its free entries, within the robot file's limits for nu, alpha, beta >= 0) and the camera
 /// pose to `observations` (only these; the held-out ones are not passed), starting from theta and
 /// `pose`. Throws Error if Ceres reports a failure.
