@@ -383,6 +383,9 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   }
   check_band_limit(inputs.force_cutoff_hz, "force band limit (--force-cutoff)", inputs.dt);
   check_band_limit(inputs.pressure_cutoff_hz, "pressure band limit (--pressure-cutoff)", inputs.dt);
+  if (inputs.force_highpass_hz >= inputs.force_cutoff_hz)
+    throw Error("simulate: the force's high-pass frequency (--force-highpass) " + detail::number_text(inputs.force_highpass_hz) +
+                " Hz must be below its band limit (--force-cutoff) " + detail::number_text(inputs.force_cutoff_hz) + " Hz");
   const SimulateEstimate estimate = estimate_simulation(robot, model, request);
   if (estimate.bytes > request.max_bytes || estimate.seconds > request.max_seconds) {
     std::ostringstream os;
