@@ -17,6 +17,7 @@ import json
 import math
 import os
 import re
+import resource
 import subprocess
 import sys
 import time
@@ -28,8 +29,7 @@ BAR = os.path.join(HERE, "..", "..", "examples", "robots", "bar.yaml")
 PRIOR = {"youngs_modulus": 9.0e5, "poisson_ratio": 0.3, "density": 650.0,
          "rayleigh_mass": 0.8, "rayleigh_stiffness": 0.001}
 GRAVITY = "gravity: [0, 0, -9.81]\n"
-RECORD = ["--duration", "5", "--marker-sites", "auto:10", "--marker-noise", "5e-4",
-          "--marker-missing", "0.05", "--camera", "10,0.05"]
+RECORD = ["--marker-sites", "auto:10", "--marker-noise", "5e-4", "--marker-missing", "0.05", "--camera", "10,0.05"]
 NAMES = ["youngs_modulus", "poisson_ratio", "density", "rayleigh_mass", "rayleigh_stiffness"]
 
 
@@ -64,6 +64,10 @@ def main():
     ap.add_argument("--work", required=True, help="folder for the records and fits")
     ap.add_argument("--case", default="seg0", help="the contact case the random force presses")
     ap.add_argument("--force-cutoff", default="5", help="the force's band (Hz)")
+    ap.add_argument("--force-highpass", help="also high-pass the force here (Hz): a band-pass record")
+    ap.add_argument("--force-rms", help="the force's RMS (N); default simulate's automatic one")
+    ap.add_argument("--duration", default="5", help="the record's length (s)")
+    ap.add_argument("--stage", default="dynamic", help="identify's --stage")
     ap.add_argument("--json", help="also write the rows and the summary here")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -79,27 +83,33 @@ def main():
     # The modes come in equal pairs (a round bar): the first two distinct ones.
     distinct = [0] + [i for i in range(1, len(freqs)) if abs(freqs[i] - freqs[i - 1]) > 1e-3 * freqs[i]]
     rows = []
-    print("| seed | E error | rho error | nu | zeta_1 error | zeta_2 error | intervals covering | wall (s) |")
+    print("| seed | E error | rho error | nu | zeta_1 error | zeta_2 error | intervals covering | wall (CPU) s |")
     print("|---|---|---|---|---|---|---|---|")
     for seed in range(a.seeds[0], a.seeds[0] + a.seeds[1]):
         rec, fit = os.path.join(a.work, "rec%d" % seed), os.path.join(a.work, "fit%d" % seed)
         markers, log, force = (os.path.join(rec, n) for n in ("markers.csv", "log.csv", "force.csv"))
         run([a.proprio, "simulate", truth_file, "--seed", str(seed), "--out", rec, "--markers", markers,
-             "--sensor-log", log, "--force-log", force, "--case", a.case, "--force-cutoff", a.force_cutoff] + RECORD)
-        t0 = time.time()
+             "--sensor-log", log, "--force-log", force, "--case", a.case, "--force-cutoff", a.force_cutoff,
+             "--duration", a.duration] + RECORD
+            + (["--force-highpass", a.force_highpass] if a.force_highpass else [])
+            + (["--force-rms", a.force_rms] if a.force_rms else []))
+        t0, c0 = time.time(), resource.getrusage(resource.RUSAGE_CHILDREN)
         run([a.proprio, "identify", prior_file, "--markers", markers, "--marker-sites", markers + ".sites",
-             "--inputs", log, "--force-log", force, "--case", a.case, "--stage", "dynamic", "--out", fit, "--json"])
+             "--inputs", log, "--force-log", force, "--case", a.case, "--stage", a.stage, "--out", fit, "--json"])
         wall = time.time() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
         report = json.load(open(os.path.join(fit, "report.json")))
         par = report["parameters"]
-        row = {"seed": seed, "wall_s": wall, "marker_rms_m": report["marker_rms_m"]}
+        row = {"seed": seed, "wall_s": wall, "cpu_s": cpu, "marker_rms_m": report["marker_rms_m"]}
         covered, informed = 0, 0
         for n in NAMES:
             p = par[n]
-            row[n] = {"value": p["value"], "identifiable": p["identifiable"], "ci95": p["ci95"]}
+            row[n] = {"value": p["value"], "identifiable": p["identifiable"], "ci95": p["ci95"],
+                      "covers": bool(p["ci95"]) and p["ci95"][0] <= truth[n] <= p["ci95"][1]}
             if p["identifiable"] and p["ci95"]:
                 informed += 1
-                covered += p["ci95"][0] <= truth[n] <= p["ci95"][1]
+                covered += row[n]["covers"]
         got = [m["damping_ratio"] for m in report["modal_damping"]]
         row["zeta_error"] = [got[i] / zeta[i] - 1 for i in distinct[:2]] if len(got) >= max(distinct[:2]) + 1 else []
         row["E_error"] = par["youngs_modulus"]["value"] / truth["youngs_modulus"] - 1
@@ -111,13 +121,25 @@ def main():
         rows.append(row)
         nu = par["poisson_ratio"]
         nu_text = ("%.3f" % nu["value"]) if nu["identifiable"] else "held %.2f" % nu["value"]
-        print("| %d | %+.2f %% | %+.2f %% | %s | %s | %s | %d of %d | %.0f |" % (
+        held = ", ".join(n for n in ("rayleigh_mass", "rayleigh_stiffness") if not par[n]["identifiable"])
+        print("| %d | %+.2f %% | %+.2f %% | %s | %s | %s | %d of %d%s | %.0f (%.0f) |" % (
             seed, 100 * row["E_error"], 100 * row["rho_error"], nu_text,
             *["%+.1f %%" % (100 * z) for z in (row["zeta_error"] + [float("nan")] * 2)[:2]],
-            covered, informed, wall), flush=True)
+            covered, informed, (" (held " + held + ")") if held else "", wall, cpu), flush=True)
     n = len(rows)
+    walls = sorted(r["wall_s"] for r in rows)
     summary = {
         "seeds": [a.seeds[0], a.seeds[0] + n - 1],
+        "E_within_2pc": sum(abs(r["E_error"]) <= 0.02 for r in rows),
+        "E_covers": sum(r["youngs_modulus"]["covers"] for r in rows),
+        "rho_within_5pc": sum(abs(r["rho_error"]) <= 0.05 for r in rows),
+        "rho_covers": sum(r["density"]["covers"] for r in rows),
+        "zeta1_within_5pc": sum(len(r["zeta_error"]) > 0 and abs(r["zeta_error"][0]) <= 0.05 for r in rows),
+        "zeta2_within_5pc": sum(len(r["zeta_error"]) > 1 and abs(r["zeta_error"][1]) <= 0.05 for r in rows),
+        "alpha_identifiable": sum(r["rayleigh_mass"]["identifiable"] for r in rows),
+        "beta_identifiable": sum(r["rayleigh_stiffness"]["identifiable"] for r in rows),
+        "median_wall_s": walls[n // 2],
+        "max_cpu_s": max(r["cpu_s"] for r in rows),
         "all_intervals_cover": sum(r["all_covered"] for r in rows),
         "targets_met": sum(r["targets_met"] for r in rows),
         "nu_identifiable": sum(r["poisson_ratio"]["identifiable"] for r in rows),
@@ -132,6 +154,11 @@ def main():
           % (n, summary["all_intervals_cover"], summary["targets_met"], summary["nu_identifiable"],
              100 * summary["worst_E_error"], 100 * summary["worst_rho_error"], 100 * summary["worst_zeta_error"],
              summary["max_wall_s"]))
+    print("E within 2 %% %d, covers %d; rho within 5 %% %d, covers %d; zeta_1 within 5 %% %d, zeta_2 %d; "
+          "alpha identifiable %d, beta %d; wall median %.0f s, max %.0f s; CPU max %.0f s"
+          % (summary["E_within_2pc"], summary["E_covers"], summary["rho_within_5pc"], summary["rho_covers"],
+             summary["zeta1_within_5pc"], summary["zeta2_within_5pc"], summary["alpha_identifiable"],
+             summary["beta_identifiable"], summary["median_wall_s"], summary["max_wall_s"], summary["max_cpu_s"]))
     if a.json:
         json.dump({"rows": rows, "summary": summary, "truth": truth, "prior": PRIOR}, open(a.json, "w"), indent=1)
 
