@@ -68,6 +68,8 @@ def main():
     ap.add_argument("--force-rms", help="the force's RMS (N); default simulate's automatic one")
     ap.add_argument("--duration", default="5", help="the record's length (s)")
     ap.add_argument("--stage", default="dynamic", help="identify's --stage")
+    ap.add_argument("--start-at-truth", action="store_true",
+                    help="identify from the true material instead of the prior (whether a fit from the prior ends in another minimum: compare marker_rms_m)")
     ap.add_argument("--json", help="also write the rows and the summary here")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -75,7 +77,7 @@ def main():
     truth = read_truth(base)
     truth_file, prior_file = os.path.join(a.work, "bar_truth.yaml"), os.path.join(a.work, "bar_prior.yaml")
     open(truth_file, "w").write(base + GRAVITY)
-    open(prior_file, "w").write(with_material(base, PRIOR) + GRAVITY)
+    open(prior_file, "w").write(with_material(base, truth if a.start_at_truth else PRIOR) + GRAVITY)
     # True modal damping: zeta_i = alpha / (2 omega_i) + beta omega_i / 2 at the true model's modes.
     modes = json.loads(run([a.proprio, "modes", truth_file, "--count", "4", "--json"]))
     freqs = modes["frequencies_hz"]
