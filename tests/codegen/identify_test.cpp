@@ -203,8 +203,8 @@ TEST(Identify, AWrongStartOfALightlyDampedBodyFindsTheTrueMinimum) {
 TEST(Identify, AHeldRayleighCoefficientWidensTheOthersInterval) {
   // A force band-limited about the first mode informs its damping ratio, not how alpha and beta
   // share it: alpha is held at its wrong prior (0.75, truth 0.5) and beta takes up the first
-  // mode's damping. beta's interval allows for alpha anywhere the first mode's damping permits
-  // (held_damping_std()), so it covers the truth.
+  // mode's damping. beta's interval spans the fits with alpha at either end of the range the first
+  // mode's damping permits it (0 to 2 omega_1 zeta_1), so it covers the truth.
   const Robot truth = robot_model();
   const IdentificationRecord rec = record_of(truth.model, random_force(1.0, 12.0, 3, 0.002), 5, 1e-4, 1);
   const IdentificationResult r = dynamic_stage_with_known_nu(truth, rec, 1e-4);

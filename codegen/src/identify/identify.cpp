@@ -13,6 +13,7 @@
 #include <optional>
 #include <tuple>
 #include <utility>
+#include <vector>
 
 #include "io/number_text.hpp"
 #include "marker_fit.hpp"
@@ -89,13 +90,12 @@ std::vector<ModalDamping> modal_damping_of(const MaterialBasis& basis, const Mat
   return out;
 }
 
-/// The standard deviation a held Rayleigh coefficient (i = 3: alpha, 4: beta) is believed within when
-/// the record informs only the first mode's damping ratio zeta_1 = alpha / (2 omega_1) + beta omega_1 / 2:
-/// with both coefficients >= 0 the held one lies in [0, 2 omega_1 zeta_1] (alpha) or
-/// [0, 2 zeta_1 / omega_1] (beta), uniform there (a range's standard deviation, its width / sqrt 12).
-double held_damping_std(int i, const ModalDamping& first) {
+/// The largest value a held Rayleigh coefficient (i = 3: alpha, 4: beta) may have when the record
+/// informs only the first mode's damping ratio zeta_1 = alpha / (2 omega_1) + beta omega_1 / 2: with
+/// both coefficients >= 0 the held one lies in [0, 2 omega_1 zeta_1] (alpha) or [0, 2 zeta_1 / omega_1] (beta).
+double held_damping_max(int i, const ModalDamping& first) {
   const double w = 2.0 * std::numbers::pi * first.frequency_hz;
-  return (i == 3 ? 2.0 * w * first.damping_ratio : 2.0 * first.damping_ratio / w) / std::sqrt(12.0);
+  return i == 3 ? 2.0 * w * first.damping_ratio : 2.0 * first.damping_ratio / w;
 }
 
 /// theta_i +- 1.96 standard deviations from `cov`, in the parameter's units (E, rho from their logarithms).
@@ -265,12 +265,6 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
       // anywhere in the robot file's range (a uniform distribution's standard deviation).
       if (!wanted[1] && !fixed[1] && !result.parameters[1].identifiable)
         settings.held_std[1] = (limits::poisson_max - limits::poisson_min) / std::sqrt(12.0);
-      // A Rayleigh coefficient held because the record does not inform it is not known either: the
-      // other one's interval allows for it anywhere the first mode's damping ratio permits.
-      for (const int i : {3, 4})
-        if (first_mode && !wanted[static_cast<std::size_t>(i)] && wanted[static_cast<std::size_t>(7 - i)] &&
-            !fixed[static_cast<std::size_t>(i)] && !result.parameters[static_cast<std::size_t>(i)].identifiable)
-          settings.held_std[static_cast<std::size_t>(i)] = held_damping_std(i, *first_mode);
       const identify_detail::FitResult fit = identify_detail::fit_markers(model_of_stage, fit_obs, m, theta, pose, settings);
       result.iterations += fit.iterations;
       theta = fit.theta;
@@ -301,27 +295,37 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
           p.relative_std = relative_std(theta, theta_prior, cov, i);
           std::tie(p.ci95_lo, p.ci95_hi) = interval95(theta, cov_marginal, i);
         }
-        // The others' dependence on a held nu is not linear (the stiffness of a body held by a
-        // clamp grows without bound as nu nears 0.5), so the marginal interval about the held
-        // value may not reach as far as nu's range takes them: the intervals also span the fits
-        // with nu at either end of the robot file's range, each with its conditional interval.
-        if (settings.held_std[1] > 0.0)
-          for (const double nu_end : {limits::poisson_min, limits::poisson_max}) {
-            Theta t = theta;
-            t[1] = nu_end;
-            identify_detail::FitSettings at_end = settings;
-            at_end.held_std = {};
-            const identify_detail::FitResult f = identify_detail::fit_markers(model_of_stage, fit_obs, m, t, pose, at_end);
-            result.iterations += f.iterations;
-            const double scale = options.marker_noise > 0.0 ? 1.0 : (f.sigma_estimate * f.sigma_estimate) / (sigma * sigma);
-            for (int i = 0; i < kParameters; ++i) {
-              if (!wanted[static_cast<std::size_t>(i)]) continue;
-              IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(i)];
-              const auto [lo, hi] = interval95(f.theta, scale * f.theta_covariance, i);
-              p.ci95_lo = std::min(p.ci95_lo, lo);
-              p.ci95_hi = std::max(p.ci95_hi, hi);
-            }
+        // A parameter held because the record does not inform it is not known: the intervals also
+        // span the fits with it at either end of the range it may lie in, each with its conditional
+        // interval. For nu, the robot file's range: the others' dependence on it is not linear (the
+        // stiffness of a clamped body grows without bound as nu nears 0.5), so the marginal
+        // interval about the held value may not reach as far. For a Rayleigh coefficient, the
+        // range the first mode's damping ratio leaves it (held_damping_max()): the record may
+        // inform it a little, but holding it away from that biases the other coefficient.
+        std::vector<std::pair<int, double>> ends;
+        if (settings.held_std[1] > 0.0) ends = {{1, limits::poisson_min}, {1, limits::poisson_max}};
+        for (const int h : {3, 4})
+          if (first_mode && !wanted[static_cast<std::size_t>(h)] && wanted[static_cast<std::size_t>(7 - h)] &&
+              !fixed[static_cast<std::size_t>(h)] && !result.parameters[static_cast<std::size_t>(h)].identifiable) {
+            ends.emplace_back(h, 0.0);
+            ends.emplace_back(h, held_damping_max(h, *first_mode));
           }
+        for (const auto& [h, end] : ends) {
+          Theta t = theta;
+          t[h] = end;
+          identify_detail::FitSettings at_end = settings;
+          at_end.held_std = {};
+          const identify_detail::FitResult f = identify_detail::fit_markers(model_of_stage, fit_obs, m, t, pose, at_end);
+          result.iterations += f.iterations;
+          const double scale = options.marker_noise > 0.0 ? 1.0 : (f.sigma_estimate * f.sigma_estimate) / (sigma * sigma);
+          for (int i = 0; i < kParameters; ++i) {
+            if (!wanted[static_cast<std::size_t>(i)]) continue;
+            IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(i)];
+            const auto [lo, hi] = interval95(f.theta, scale * f.theta_covariance, i);
+            p.ci95_lo = std::min(p.ci95_lo, lo);
+            p.ci95_hi = std::max(p.ci95_hi, hi);
+          }
+        }
         return;
       }
       IdentifiedParameter& p = result.parameters[static_cast<std::size_t>(worst)];
@@ -331,7 +335,7 @@ IdentificationResult identify(const RobotSpec& robot, const FemModel& model, con
         p.ci95_lo = p.ci95_hi = kNaN;
       }
       // The first mode's damping as the fit with both Rayleigh coefficients free found it: what
-      // bounds the one held now (held_damping_std()).
+      // bounds the one held now (held_damping_max()).
       if ((worst == 3 || worst == 4) && wanted[3] && wanted[4])
         first_mode = modal_damping_of(basis, identify_detail::material_of(theta, prior), 1).front();
       wanted[static_cast<std::size_t>(worst)] = false;

@@ -68,7 +68,10 @@ struct IdentifiedParameter {
   std::string name;
   double value = 0.0;  ///< the estimate, or the prior when not identifiable or fixed
   double prior = 0.0;  ///< the robot file's value (the fit's start)
-  double ci95_lo = 0.0, ci95_hi = 0.0;  ///< 95 % interval from the Fisher information; NaN if not estimated
+  /// 95 % interval from the Fisher information, allowing for the parameters held because the record
+  /// does not inform them (a held nu: also spanning the fits at both ends of its range; a held
+  /// Rayleigh coefficient: its range given the first mode's damping; docs/identify.md); NaN if not estimated.
+  double ci95_lo = 0.0, ci95_hi = 0.0;
   /// Standard deviation / value (of ln value for E and rho) from the Fisher information; for a
   /// parameter found not identifiable, the one that made it so; NaN if no stage estimated it.
   double relative_std = 0.0;
