@@ -88,6 +88,7 @@ nlohmann::json options_json(const RandomInputOptions& o, const SimulationRecord&
           {"force_peak_N", o.force_peak},
           {"force_cutoff_hz", o.force_cutoff_hz},
           {"force_filter_order", o.force_filter_order},
+          {"force_highpass_hz", o.force_highpass_hz},
           {"force_mean_N", {o.force_mean.x(), o.force_mean.y(), o.force_mean.z()}},
           {"warmup_s", o.warmup},
           {"pressure_max_Pa", o.pressure_max},
@@ -382,6 +383,9 @@ SimulateSummary simulate_to_directory(const RobotSpec& robot, const FemModel& mo
   }
   check_band_limit(inputs.force_cutoff_hz, "force band limit (--force-cutoff)", inputs.dt);
   check_band_limit(inputs.pressure_cutoff_hz, "pressure band limit (--pressure-cutoff)", inputs.dt);
+  if (inputs.force_highpass_hz >= inputs.force_cutoff_hz)
+    throw Error("simulate: the force's high-pass frequency (--force-highpass) " + detail::number_text(inputs.force_highpass_hz) +
+                " Hz must be below its band limit (--force-cutoff) " + detail::number_text(inputs.force_cutoff_hz) + " Hz");
   const SimulateEstimate estimate = estimate_simulation(robot, model, request);
   if (estimate.bytes > request.max_bytes || estimate.seconds > request.max_seconds) {
     std::ostringstream os;
