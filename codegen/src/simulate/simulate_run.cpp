@@ -544,8 +544,9 @@ RigidTransform random_camera(double angle_deg, double distance_m, std::uint64_t 
   std::normal_distribution<double> normal(0.0, 1.0);
   const auto direction = [&] {
     Eigen::Vector3d d;
-    do d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
-    while (!(d.norm() > 1e-9));
+    do {
+      for (int c = 2; c >= 0; --c) d(c) = normal(rng);  // one draw per statement, z first (ImuSynthesizer)
+    } while (!(d.norm() > 1e-9));
     return Eigen::Vector3d(d.normalized());
   };
   RigidTransform c;
