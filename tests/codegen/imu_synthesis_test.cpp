@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "proprio/codegen/mesh.hpp"
 
 namespace {
@@ -82,6 +84,26 @@ TEST(ImuSynthesizer, NoiseHasTheDataSheetSpread) {
     sum2 += out[0].gyro.squaredNorm();
   }
   EXPECT_NEAR(std::sqrt(sum2 / (3 * N)), n.gyro_sigma(), 0.05 * n.gyro_sigma());
+}
+
+// The same seed gives every compiler the same record: each IMU's gyro bias is drawn component by
+// component, z first (imu_synthesis.cpp), not as three draws in a constructor's arguments, whose
+// evaluation order is unspecified (GCC and Clang took them in opposite orders).
+TEST(ImuSynthesizer, TheBiasIsDrawnInAFixedOrder) {
+  ImuNoise bias_only = ImuNoise::none();
+  bias_only.gyro_bias = 0.01;
+  ImuSynthesizer synth(bar(), {make_plate(bar(), "a", {0.01, 0.005, 0.08}), make_plate(bar(), "b", {0.0, 0.005, 0.05})},
+                       bias_only, 7);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(bar().n());
+  std::vector<ImuReading> out;
+  synth.sample(zero, zero, zero, out);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (const ImuReading& r : out) {
+    Eigen::Vector3d expected;
+    for (int c = 2; c >= 0; --c) expected(c) = 0.01 * normal(rng);
+    EXPECT_LT((r.gyro - expected).norm(), 1e-15 * expected.norm()) << r.gyro.transpose() << " against " << expected.transpose();
+  }
 }
 
 }  // namespace
