@@ -87,8 +87,9 @@ TEST(ImuSynthesizer, NoiseHasTheDataSheetSpread) {
 }
 
 // The same seed gives every compiler the same record: each IMU's gyro bias is drawn component by
-// component, z first (imu_synthesis.cpp), not as three draws in a constructor's arguments, whose
-// evaluation order is unspecified (GCC and Clang took them in opposite orders).
+// component, z first (normal_vector3(), linalg/normal_draws.hpp), not as three draws in a
+// constructor's arguments, whose evaluation order is unspecified (GCC and Clang took them in
+// opposite orders).
 TEST(ImuSynthesizer, TheBiasIsDrawnInAFixedOrder) {
   ImuNoise bias_only = ImuNoise::none();
   bias_only.gyro_bias = 0.01;

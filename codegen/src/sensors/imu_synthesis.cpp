@@ -6,6 +6,7 @@
 
 #include "proprio/codegen/error.hpp"
 #include "geometry_detail.hpp"
+#include "linalg/normal_draws.hpp"
 
 namespace proprio::codegen {
 
@@ -77,14 +78,7 @@ ImuSynthesizer::ImuSynthesizer(const FemModel& model, std::vector<ImuPlate> plat
   if (mounting_.size() != plates_.size()) throw Error("ImuSynthesizer: one mounting orientation per IMU");
   if (!(noise_.gyro_density >= 0 && noise_.accel_density >= 0 && noise_.bandwidth_hz >= 0 && noise_.gyro_bias >= 0))
     throw Error("ImuSynthesizer: noise figures must be non-negative");
-  // One draw per statement: a constructor's arguments have no evaluation order, so
-  // Vector3d(normal_(rng_), ...) gave each compiler its own record for the same seed. z is drawn
-  // first, the order GCC evaluated them in, so the seeds keep the records docs/ was measured on.
-  for (std::size_t i = 0; i < plates_.size(); ++i) {
-    Eigen::Vector3d b;
-    for (int c = 2; c >= 0; --c) b(c) = normal_(rng_);
-    bias_.emplace_back(noise_.gyro_bias * b);
-  }
+  for (std::size_t i = 0; i < plates_.size(); ++i) bias_.emplace_back(noise_.gyro_bias * normal_vector3(normal_, rng_));
 }
 
 ImuReading ImuSynthesizer::rest_reading(std::size_t imu) const {

@@ -13,6 +13,7 @@
 
 #include "io/number_text.hpp"
 #include "io/output_folder.hpp"
+#include "linalg/normal_draws.hpp"
 #include "proprio/codegen/error.hpp"
 #include "proprio/codegen/recordings.hpp"
 #include "proprio/codegen/registration.hpp"
@@ -544,9 +545,8 @@ RigidTransform random_camera(double angle_deg, double distance_m, std::uint64_t 
   std::normal_distribution<double> normal(0.0, 1.0);
   const auto direction = [&] {
     Eigen::Vector3d d;
-    do {
-      for (int c = 2; c >= 0; --c) d(c) = normal(rng);  // one draw per statement, z first (ImuSynthesizer)
-    } while (!(d.norm() > 1e-9));
+    do d = normal_vector3(normal, rng);
+    while (!(d.norm() > 1e-9));
     return Eigen::Vector3d(d.normalized());
   };
   RigidTransform c;
