@@ -71,13 +71,17 @@ function(proprio_test_pch out_var)
   set(${out_var} ${pch} ${use} PARENT_SCOPE)
 endfunction()
 
-# The compilers of the compile-only tests (online/, generated/) and their precompiled Eigen. GCC,
-# the compiler a Debian user's project gets by default, also checks the compile-fail diagnostics
-# and the installed package (compile_fail/, install/) whatever compiler builds this tree
-# (./bootstrap takes Clang, docs/performance.md "Build and compile time").
+# The compilers of the compile-only tests (online/, generated/) and their precompiled Eigen.
 get_target_property(PROPRIO_EIGEN_INC Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 find_program(PROPRIO_GXX NAMES g++ g++-12)
 find_program(PROPRIO_CLANGXX NAMES clang++ clang++-14)
+# PROPRIO_USER_CXX: GCC, the compiler a Debian user's project gets by default, whatever compiler
+# builds this tree (./bootstrap takes Clang, docs/performance.md "Build and compile time"); it
+# compiles the generated headers alone, the compile-fail cases and the installed package's consumer.
+set(PROPRIO_USER_CXX ${CMAKE_CXX_COMPILER})
+if(PROPRIO_GXX)
+  set(PROPRIO_USER_CXX ${PROPRIO_GXX})
+endif()
 proprio_test_pch(PROPRIO_EIGEN_PCH_GXX_17 NAME eigen_core COMPILER "${PROPRIO_GXX}" STD 17
                  SYSTEM_INCLUDES ${PROPRIO_EIGEN_INC} HEADERS <Eigen/Core>)
 proprio_test_pch(PROPRIO_EIGEN_PCH_CLANGXX_20 NAME eigen_core COMPILER "${PROPRIO_CLANGXX}" STD 20

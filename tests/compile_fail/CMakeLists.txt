@@ -1,16 +1,12 @@
 # Compile-time checked configuration (issue 4): each <case>.cpp is built twice under ctest, as
 # <case>_ok (must compile) and <case>_ko (-DPROPRIO_KO: must fail with the expected message).
 get_target_property(PROPRIO_CF_EIGEN Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
-set(PROPRIO_CF_COMPILER ${CMAKE_CXX_COMPILER})
-if(PROPRIO_GXX)
-  set(PROPRIO_CF_COMPILER ${PROPRIO_GXX})  # GCC's diagnostics, whatever builds the tree (tests/CMakeLists.txt)
-endif()
 set(PROPRIO_CF_INCLUDES ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/tests/online ${PROPRIO_CF_EIGEN})
 string(REPLACE ";" "$<SEMICOLON>" PROPRIO_CF_INCLUDES_ARG "${PROPRIO_CF_INCLUDES}")
 # The estimators and the test models, precompiled once (tests/CMakeLists.txt): each case then
 # compiles only its own configuration. What a case checks is its first diagnostic, which headers
 # parsed ahead of it do not change.
-proprio_test_pch(PROPRIO_CF_PCH NAME compile_fail COMPILER ${PROPRIO_CF_COMPILER} STD 17
+proprio_test_pch(PROPRIO_CF_PCH NAME compile_fail COMPILER ${PROPRIO_USER_CXX} STD 17
                  INCLUDES ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/tests/online SYSTEM_INCLUDES ${PROPRIO_CF_EIGEN}
                  HEADERS \"proprio/proprio.hpp\" \"models/oscillator.hpp\" \"models/synthetic.hpp\")
 string(REPLACE ";" "$<SEMICOLON>" PROPRIO_CF_PCH_ARG "${PROPRIO_CF_PCH}")
@@ -41,7 +37,7 @@ foreach(entry IN LISTS PROPRIO_CF_CASES)
       set(ko OFF)
     endif()
     add_test(NAME compile_fail_${case}_${variant}
-             COMMAND ${CMAKE_COMMAND} -DCOMPILER=${PROPRIO_CF_COMPILER}
+             COMMAND ${CMAKE_COMMAND} -DCOMPILER=${PROPRIO_USER_CXX}
                      -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/${case}.cpp
                      -DINCLUDES=${PROPRIO_CF_INCLUDES_ARG} -DKO=${ko} "-DEXPECT=${expect}" "-DPCH=${PROPRIO_CF_PCH_ARG}"
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_compile.cmake)

@@ -44,18 +44,16 @@ set(tiny_headers tiny.hpp info.hpp cases.hpp mid.hpp tip.hpp full/mesh.hpp full/
 # One test per header (tests/online/compile_header.cmake: its own translation unit, included
 # twice, -Wall -Wextra -Wpedantic -Werror, syntax only), so that ctest runs them in parallel.
 # The first include directory is the header's own (its warnings fire), the others are system.
-# Compiled by GCC, a Debian user's default compiler, with its precompiled Eigen
-# (tests/CMakeLists.txt), whatever compiler builds the tree; by the build's compiler without GCC.
-set(header_cxx ${CMAKE_CXX_COMPILER})
+# Compiled by a user's compiler (PROPRIO_USER_CXX, tests/CMakeLists.txt), with GCC's precompiled
+# Eigen when that is GCC.
 set(pch "")
 if(PROPRIO_GXX)
-  set(header_cxx ${PROPRIO_GXX})
   string(REPLACE ";" "$<SEMICOLON>" pch "${PROPRIO_EIGEN_PCH_GXX_17}")
 endif()
 function(proprio_generated_header_test header own)
   string(MAKE_C_IDENTIFIER ${header} id)
   add_test(NAME generated.header_alone.${id}
-           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${header_cxx} -DSTD=17 -DHEADER=${header}
+           COMMAND ${CMAKE_COMMAND} -DCOMPILER=${PROPRIO_USER_CXX} -DSTD=17 -DHEADER=${header}
                    "-DINCLUDES=${own}$<SEMICOLON>${PROJECT_SOURCE_DIR}/include$<SEMICOLON>${PROPRIO_EIGEN_INC}"
                    -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/alone "-DPCH=${pch}"
                    -P ${PROJECT_SOURCE_DIR}/tests/online/compile_header.cmake)
